@@ -8,6 +8,8 @@ is finished). The protocol, resumption and error handling are those of
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from loopfit.nfq_tables import main
 
 PAPER = {  # Riedmiller 2005, Table 3 (SPECS.md sect. 3.1)
@@ -17,4 +19,10 @@ PAPER = {  # Riedmiller 2005, Table 3 (SPECS.md sect. 3.1)
 }
 
 if __name__ == "__main__":
-    main("nfq-cartpole-regulator", "cartpole-regulator", PAPER, default_episodes=500)
+    main(
+        "nfq-cartpole-regulator",
+        "cartpole-regulator",
+        PAPER,
+        default_episodes=500,
+        default_config=Path(__file__).parent / "configs" / "nfq-cartpole-regulator.yaml",
+    )

@@ -1,14 +1,17 @@
 """NFQ 2005 Table 2: the mountain car, N trials of iterative-greedy NFQ.
 
-Run with ``loopfit bench nfq-mountaincar [--trials 20] [--episodes 500] [--workers 2]
-[--config bench/configs/nfq-mountaincar.yaml]`` (then ``--report-only``). Protocol (SPECS.md
-sect. 3.1): training and test starts p in (-1, 0.7) m, v = 0; training episodes of at most 50
-cycles collected greedily, one NFQ iteration per episode; hint-to-goal x100; c_trans 0.01;
+Run with ``loopfit bench nfq-mountaincar [--trials 20] [--episodes 500] [--workers 2]`` (then
+``--report-only``); the recorded setting is ``bench/configs/nfq-mountaincar.yaml`` (two NFQ
+iterations per episode, each from fresh weights). Protocol (SPECS.md sect. 3.1): training and
+test starts p in (-1, 0.7) m, v = 0; training episodes of at most 50 cycles collected greedily,
+NFQ after every episode (the paper: one iteration); hint-to-goal x100; c_trans 0.01;
 3-5-5-1 sigmoid network with initial weights U[-0.5, 0.5]; 1000 test starts; the cost of a
 policy is its mean number of cycles outside the goal (to the goal, under TG).
 """
 
 from __future__ import annotations
+
+from pathlib import Path
 
 from loopfit.nfq_tables import main
 
@@ -18,4 +21,10 @@ PAPER = {  # Riedmiller 2005, Table 2 (SPECS.md sect. 3.1); 2 min 19 s and 9 min
 }
 
 if __name__ == "__main__":
-    main("nfq-mountaincar", "mountaincar", PAPER, default_episodes=500)
+    main(
+        "nfq-mountaincar",
+        "mountaincar",
+        PAPER,
+        default_episodes=500,
+        default_config=Path(__file__).parent / "configs" / "nfq-mountaincar.yaml",
+    )

@@ -60,6 +60,10 @@ def test_table_sets_ours_beside_the_paper():
     assert "197.3 / 75 / 309" in text and "50.0 / 40 / 60" in text
     assert "no successful trial" in text and "successful trials: 2 / 3" in text
     assert "LQR (loopfit) | yes | 0 | 81.8" in text
+    # a source with only some published figures: its label, blanks, no "best" row of its own
+    partial = table(results, {"source": "seed 000", "first": {"episodes": "about 50,000"}})
+    assert "| first successful policy | seed 000 | about 50,000 |  |  |  |" in partial
+    assert "NFQ 2005" not in partial and partial.count("best policy") == 1
 
 
 def test_throughput_benchmark_measures_both_libraries_and_checks_parity(tmp_path, monkeypatch):

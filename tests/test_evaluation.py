@@ -40,3 +40,12 @@ def test_evaluation_is_batched_deterministic_and_can_stop_at_first_failure():
     assert a == b and a.failures == 100 and a.complete and not a.success
     quick = evaluate(task, ConstantController(10.0), starts, stop_on_failure=True)
     assert not quick.complete and not quick.success and quick.failures >= 1
+
+
+def test_state_feedback_baselines_are_offered_only_on_state_observations():
+    assert set(baseline_controllers(make_task("cartpole-regulator"))) >= {"LQR"}
+    assert baseline_controllers(make_task("cartpole-swingup")) == {}  # observes cos/sin theta
+    assert set(baseline_controllers(make_task("cstr-temperature"))) == {
+        "LQR",
+        "analytical nonlinear",
+    }

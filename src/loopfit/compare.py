@@ -2,7 +2,8 @@
 
 Controllers are named by a spec string, so learned and designed ones take part alike:
 
-* ``lqr``: discrete LQR on the plant linearised at the origin (``LQR_WEIGHTS``), saturated;
+* ``lqr``: discrete LQR on the plant linearised at its operating point (``LQR_SETUPS``),
+  saturated;
 * ``linear``: the NFQ 2005 linear cart-pole controller;
 * ``analytic``: the task's analytical nonlinear controller (the CSTR's, seed 000);
 * ``pid``: the task's recorded PID preset (``loopfit.control.presets``), ``pid:FILE.json`` a
@@ -21,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from loopfit.control.base import Controller, DiscreteController, NearestAction
-from loopfit.control.baselines import LQR_WEIGHTS, lqr_design
+from loopfit.control.baselines import LQR_SETUPS, lqr_design
 from loopfit.control.linear import nfq2005_cartpole_controller
 from loopfit.control.presets import load_pid, pid_preset
 from loopfit.loop import Trajectories, run_episodes
@@ -36,8 +37,8 @@ def resolve_controller(task: Task, spec: str) -> tuple[str, Controller]:
     u_min, u_max = task.actions.min(axis=0), task.actions.max(axis=0)
     kind, _, arg = spec.partition(":")
     if kind == "lqr" and not arg:
-        if task.plant.name not in LQR_WEIGHTS:
-            raise ValueError(f"no LQR weights for plant {task.plant.name!r} of task {task.name!r}")
+        if task.plant.name not in LQR_SETUPS:
+            raise ValueError(f"no LQR setup for plant {task.plant.name!r} of task {task.name!r}")
         return "LQR", lqr_design(task).controller(u_min, u_max)
     if kind == "linear" and not arg:
         if task.plant.name != "cartpole":

@@ -88,18 +88,36 @@ def _fmt_time(seconds: float) -> str:
     return f"{int(seconds // 60)} min {round(seconds % 60):02d} s"
 
 
+def _paper_cell(value: Any, fmt: str = "{}") -> str:
+    if value is None:
+        return ""
+    if isinstance(value, (tuple, list)):
+        return " / ".join(str(v) for v in value)
+    return fmt.format(value)
+
+
 def table(results: dict, paper: dict) -> str:
-    """The paper's rows beside ours, then the designed controllers, as Markdown."""
+    """The published rows beside ours, then the designed controllers, as Markdown.
+
+    ``paper`` holds ``first`` and ``best`` rows (``episodes`` as avg / best / worst or one
+    number, ``cycles``, ``time_s``, ``cost``; a missing figure is left blank or the row left
+    out), an optional ``source`` label (default "NFQ 2005") and an optional
+    ``linear_cycles_outside_goal``.
+    """
+    source = paper.get("source", "NFQ 2005")
     lines = [
         "| policy | source | episodes avg / best / worst | cycles | interaction time | cost |",
         "|---|---|---|---|---|---|",
     ]
     for key, label in (("first", "first successful policy"), ("best", "best policy")):
-        p = paper[key]
-        lines.append(
-            f"| {label} | NFQ 2005 | {p['episodes'][0]} / {p['episodes'][1]} / "
-            f"{p['episodes'][2]} | {p['cycles']} | {_fmt_time(p['time_s'])} | {p['cost']} |"
-        )
+        p = paper.get(key)
+        if p:
+            time_s = p.get("time_s")
+            lines.append(
+                f"| {label} | {source} | {_paper_cell(p.get('episodes'))} | "
+                f"{_paper_cell(p.get('cycles'))} | "
+                f"{'' if time_s is None else _fmt_time(time_s)} | {_paper_cell(p.get('cost'))} |"
+            )
         ours = results["ours"][key]
         if ours is None:
             lines.append(f"| {label} | loopfit | no successful trial | | | |")
@@ -144,10 +162,21 @@ def _report(outcome: dict) -> None:
     )
 
 
-def main(benchmark: str, task: str, paper: dict, default_episodes: int) -> None:
-    """Command line of an iterative-table benchmark (see the module doc)."""
-    parser = argparse.ArgumentParser(description=f"NFQ 2005 iterative table, {task}")
-    parser.add_argument("--trials", type=int, default=20)
+def main(
+    benchmark: str,
+    task: str,
+    paper: dict,
+    default_episodes: int,
+    default_trials: int = 20,
+    default_config: Path | None = None,
+) -> None:
+    """Command line of an iterative-table benchmark (see the module doc).
+
+    ``default_config`` is the YAML of LearnConfig overrides used when ``--config`` is not
+    given (the recorded setting of the benchmark).
+    """
+    parser = argparse.ArgumentParser(description=f"iterative learning benchmark, {task}")
+    parser.add_argument("--trials", type=int, default=default_trials)
     parser.add_argument("--episodes", type=int, default=default_episodes)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--first-seed", type=int, default=0)
@@ -155,8 +184,9 @@ def main(benchmark: str, task: str, paper: dict, default_episodes: int) -> None:
     parser.add_argument(
         "--config",
         type=Path,
-        default=None,
-        help="YAML with LearnConfig overrides (nfq options, gamma, ...)",
+        default=default_config,
+        help="YAML with LearnConfig overrides (learner, options, gamma, ...)"
+        + (f"; default {default_config}" if default_config else ""),
     )
     parser.add_argument("--quick", action="store_true", help="2 trials x 5 episodes, smoke test")
     parser.add_argument(

@@ -17,7 +17,13 @@ def test_task_definition_and_hanging_starts():
     assert task.plant.dt_s == 0.02 and task.gamma == 0.98 and not task.terminate_at_goal
     np.testing.assert_array_equal(task.actions[:, 0], [-10.0, 0.0, 10.0])
     assert task.input_bounds.low == (-10.0,) and task.input_bounds.high == (10.0,)
-    assert task.goal is None and task.train_cycles == 250 and task.test_cycles == 500
+    assert task.train_cycles == 250 and task.test_cycles == 500
+    # the goal (grading only) is upright modulo 2 pi over the middle of the track
+    upright = np.array(
+        [[0.4, 3.0, 0.1, -5.0], [-0.4, 0, 2 * np.pi - 0.1, 0], [0, 0, -4 * np.pi, 0]]
+    )
+    off = np.array([[0.6, 0, 0, 0], [0, 0, 0.3, 0], [0, 0, np.pi, 0], [0, 0, 2 * np.pi + 0.25, 0]])
+    assert task.is_goal(upright).all() and not task.is_goal(off).any()
     np.testing.assert_array_equal(task.hint_states, np.zeros((1, 4)))
     for starts in (
         task.test_start_states(),
@@ -103,3 +109,4 @@ def test_swing_up_within_the_track_is_possible_with_the_three_actions():
     final = rollout.trajectories.states[:, -1]
     assert np.all(np.cos(final[:, 2]) > np.cos(0.1)) and np.all(np.abs(final[:, 0]) < 0.5)
     assert np.all(task.immediate_cost(final, None, final) < 0.001)
+    assert rollout.stats.ended_in_goal.all()

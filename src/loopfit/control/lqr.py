@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import control
 import numpy as np
@@ -15,9 +16,11 @@ from loopfit.plants.base import Plant
 class LQRDesign:
     """An LQR gain with everything it was designed from.
 
-    ``A``, ``B`` are the continuous-time Jacobians at (``x0``, ``u0``); for a discrete design
-    ``Ad``, ``Bd`` are their zero-order-hold discretisation at ``dt_s``. ``K`` is (m, n) in the
-    convention u = u0 - K (x - x0); ``poles`` are the closed-loop eigenvalues.
+    ``A``, ``B`` are the Jacobians at (``x0``, ``u0``) the gain was designed on: for
+    ``linearisation="flow"`` the continuous-time ones (a discrete design discretises them with
+    a zero-order hold at ``dt_s``), for ``"step"`` the discrete Jacobians of the plant's
+    one-cycle map. ``K`` is (m, n) in the convention u = u0 - K (x - x0); ``poles`` are the
+    closed-loop eigenvalues.
     """
 
     K: np.ndarray
@@ -30,6 +33,7 @@ class LQRDesign:
     discrete: bool
     dt_s: float
     poles: np.ndarray
+    linearisation: str = "flow"
 
     def controller(
         self, u_min: np.ndarray | float = -np.inf, u_max: np.ndarray | float = np.inf
@@ -48,6 +52,7 @@ class LQRDesign:
             "discrete": self.discrete,
             "dt_s": self.dt_s,
             "poles": [complex(p).real for p in self.poles],
+            "linearisation": self.linearisation,
         }
 
 
@@ -58,12 +63,15 @@ def design_lqr(
     x0: np.ndarray | None = None,
     u0: np.ndarray | None = None,
     discrete: bool = True,
+    linearisation: Literal["flow", "step"] = "flow",
 ) -> LQRDesign:
     """LQR for ``plant`` linearised at (x0, u0) (default: the origin) by central differences.
 
     With ``discrete`` the linearisation is discretised with a zero-order hold at the plant's
     control period and ``control.dlqr`` is used (the controller acts once per cycle); otherwise
-    ``control.lqr`` on the continuous-time model.
+    ``control.lqr`` on the continuous-time model. ``linearisation="step"`` linearises the
+    plant's one-cycle map instead (:meth:`~loopfit.plants.base.Plant.linearize_step`), for
+    inputs that act as jumps at the start of a cycle; it needs ``discrete``.
     """
     n, m = plant.state_dim, plant.input_dim
     x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=np.float64)
@@ -73,6 +81,16 @@ def design_lqr(
     if Q.shape != (n, n) or R.shape != (m, m):
         raise ValueError(
             f"need Q of shape ({n}, {n}) and R of shape ({m}, {m}), got {Q.shape}, {R.shape}"
+        )
+    if linearisation not in ("flow", "step"):
+        raise ValueError(f"linearisation must be 'flow' or 'step', got {linearisation!r}")
+    if linearisation == "step":
+        if not discrete:
+            raise ValueError("linearisation='step' gives a discrete model; it needs discrete=True")
+        A, B = plant.linearize_step(x0, u0)
+        K, _, poles = control.dlqr(A, B, Q, R)
+        return LQRDesign(
+            np.asarray(K), A, B, Q, R, x0, u0, True, plant.dt_s, np.asarray(poles), "step"
         )
     A, B = plant.linearize(x0, u0)
     if discrete:

@@ -194,3 +194,23 @@ class Plant(ABC):
         A = ((fxp - fxm) / (2 * eps)).T
         B = ((fup - fum) / (2 * eps)).T
         return A, B
+
+    def linearize_step(
+        self, x0: np.ndarray, u0: np.ndarray, eps: float = 1e-6
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Discrete-time Jacobians Ad = dx+/dx, Bd = dx+/du of :meth:`step` at (x0, u0).
+
+        Central differences of the one-cycle map itself, so inputs that act as jumps at the
+        start of a cycle (an integrating input such as the CSTR's heating increment, whose flow
+        Jacobian :meth:`linearize` finds zero) are linearised as the controller sees them.
+        """
+        x0 = np.asarray(x0, dtype=np.float64).reshape(1, self.state_dim)
+        u0 = np.asarray(u0, dtype=np.float64).reshape(1, self.input_dim)
+        n, m = self.state_dim, self.input_dim
+        ex = np.eye(n) * eps
+        eu = np.eye(m) * eps
+        uu = np.repeat(u0, n, 0)
+        xx = np.repeat(x0, m, 0)
+        Ad = ((self.step(x0 + ex, uu) - self.step(x0 - ex, uu)) / (2 * eps)).T
+        Bd = ((self.step(xx, u0 + eu) - self.step(xx, u0 - eu)) / (2 * eps)).T
+        return Ad, Bd

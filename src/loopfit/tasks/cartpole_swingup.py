@@ -29,8 +29,11 @@ Cost
     taken, c(s, u) = c(s).
 
 Goal
-    ``goal=None``: a :class:`~loopfit.tasks.regions.Box` cannot express "theta near 0 modulo
-    2 pi", and success is graded by the cost rather than a region. ``hint_states`` is the
+    Upright over the track's middle: abs(x) <= 0.5 m and theta within 0.2 rad of 0 modulo
+    2 pi (a :class:`~loopfit.tasks.regions.Box` with theta as an angle dimension, wrapped
+    before comparing). The goal does not enter the cost; it grades the test: a policy is
+    successful when no test episode fails and every one ends in the goal, and its "cycles
+    outside the goal" is the time it takes to swing up and settle. ``hint_states`` is the
     upright state over the centre (0, 0, 0, 0), where the cost is exactly zero.
 
 Start, end
@@ -44,6 +47,7 @@ Start, end
 
 Version history
     v0: first version (loopfit 0.1).
+    v1: a goal region (upright over the middle) for grading tests; costs unchanged.
 """
 
 from __future__ import annotations
@@ -59,6 +63,8 @@ from loopfit.tasks.registry import register_task
 
 FORCE_N = 10.0
 TRACK_HALF_M = 2.4
+GOAL_X_M = 0.5
+GOAL_THETA_RAD = 0.2
 _NAMES = ("x", "x_dot", "theta", "theta_dot")
 
 
@@ -111,7 +117,8 @@ def cartpole_swingup() -> Task:
 
     PILCO saturating pole-tip cost (sigma 0.5 m, scale 0.01) on the CartPole plant; observation
     (x, x_dot, cos theta, sin theta, theta_dot); actions {-10, 0, +10} N; failure abs(x) > 2.4 m;
-    starts hanging with small noise; 250/500-cycle episodes; gamma 0.98 (module docstring).
+    starts hanging with small noise; 250/500-cycle episodes; gamma 0.98; goal upright within
+    0.2 rad over abs(x) <= 0.5 m, for grading only (module docstring).
     """
     plant = CartPole()
     starts = Box(
@@ -126,7 +133,7 @@ def cartpole_swingup() -> Task:
         train_starts=starts,
         test_starts=starts,
         working=Box.from_bounds(_NAMES, {"x": TRACK_HALF_M}),
-        goal=None,
+        goal=Box.from_bounds(_NAMES, {"x": GOAL_X_M, "theta": GOAL_THETA_RAD}, angles=["theta"]),
         terminate_at_goal=False,
         train_cycles=250,
         test_cycles=500,

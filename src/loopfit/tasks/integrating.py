@@ -96,7 +96,7 @@ def with_integrating_input(
         return np.concatenate([base_observe(x[:, :n]), x[:, n:]], axis=1)
 
     def starts(box: Box) -> Box:
-        return Box(box.low + tuple(lo0), box.high + tuple(hi0))
+        return Box(box.low + tuple(lo0), box.high + tuple(hi0), box.angles)
 
     span = np.abs(actions).max(axis=0)
     return dataclasses.replace(

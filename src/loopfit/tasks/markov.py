@@ -138,7 +138,7 @@ def extend_box(box: Box | None, extra: int) -> Box | None:
     """``box`` with ``extra`` unbounded dimensions appended (``None`` stays ``None``)."""
     if box is None:
         return None
-    return Box(box.low + (-np.inf,) * extra, box.high + (np.inf,) * extra)
+    return Box(box.low + (-np.inf,) * extra, box.high + (np.inf,) * extra, box.angles)
 
 
 def shift_exogenous(exogenous: Exogenous | None, n: int) -> Exogenous | None:

@@ -1,7 +1,9 @@
 """Regions of state space as boxes per state dimension (CLS^2's xinit/xplus/xminus/xwork).
 
 Each dimension has a lower and an upper bound; ``-inf``/``inf`` leave it unbounded. Bounds are
-inclusive: ``low <= x <= high``.
+inclusive: ``low <= x <= high``. Dimensions named in ``angles`` hold angles in rad that are not
+wrapped by the plant (a pole that turned over once has theta near 2 pi); membership wraps them
+to [-pi, pi) first, so "upright" is one interval around 0.
 """
 
 from __future__ import annotations
@@ -14,10 +16,15 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Box:
-    """An axis-aligned box ``low <= x <= high`` in an n-dimensional state space."""
+    """An axis-aligned box ``low <= x <= high`` in an n-dimensional state space.
+
+    ``angles``: indices of dimensions compared after wrapping to [-pi, pi) (module doc); their
+    bounds must lie in [-pi, pi].
+    """
 
     low: tuple[float, ...]
     high: tuple[float, ...]
+    angles: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         low = tuple(float(v) for v in self.low)
@@ -27,18 +34,32 @@ class Box:
         for i, (lo, hi) in enumerate(zip(low, high, strict=True)):
             if np.isnan(lo) or np.isnan(hi) or lo > hi:
                 raise ValueError(f"Box dimension {i}: need low <= high, got [{lo}, {hi}]")
+        angles = tuple(int(i) for i in self.angles)
+        for i in angles:
+            if not 0 <= i < len(low):
+                raise ValueError(f"Box angle dimension {i} is not one of 0..{len(low) - 1}")
+            if low[i] < -np.pi or high[i] > np.pi:
+                raise ValueError(
+                    f"Box angle dimension {i}: bounds must lie in [-pi, pi], "
+                    f"got [{low[i]}, {high[i]}]"
+                )
         object.__setattr__(self, "low", low)
         object.__setattr__(self, "high", high)
+        object.__setattr__(self, "angles", angles)
 
     @classmethod
     def from_bounds(
-        cls, names: Sequence[str], bounds: Mapping[str, tuple[float, float] | float]
+        cls,
+        names: Sequence[str],
+        bounds: Mapping[str, tuple[float, float] | float],
+        angles: Sequence[str] = (),
     ) -> Box:
         """Build a box over the named state variables; unnamed ones are unbounded.
 
-        A bound given as one number ``b`` means the symmetric interval ``[-b, b]``.
+        A bound given as one number ``b`` means the symmetric interval ``[-b, b]``; the
+        variables named in ``angles`` are wrapped before comparing (class doc).
         """
-        unknown = set(bounds) - set(names)
+        unknown = (set(bounds) | set(angles)) - set(names)
         if unknown:
             raise KeyError(
                 f"unknown state variable(s) {sorted(unknown)}; valid: {', '.join(names)}"
@@ -49,7 +70,7 @@ class Box:
             lo, hi = (-abs(b), abs(b)) if np.isscalar(b) else b
             low.append(lo)
             high.append(hi)
-        return cls(tuple(low), tuple(high))
+        return cls(tuple(low), tuple(high), tuple(list(names).index(a) for a in angles))
 
     @property
     def dim(self) -> int:
@@ -70,6 +91,8 @@ class Box:
         inside = np.ones(x.shape[:-1], dtype=bool)
         for i, lo, hi in self._checks:
             column = x[..., i]
+            if i in self.angles:
+                column = np.mod(column + np.pi, 2.0 * np.pi) - np.pi
             if lo > -np.inf:
                 inside &= column >= lo
             if hi < np.inf:

@@ -1,0 +1,36 @@
+"""Seed 000's chemical reactor: iterative NFQ against the analytical and a linear controller.
+
+Run with ``loopfit bench nfq-cstr [--trials 5] [--episodes 100] [--workers 2]`` (then
+``--report-only``); the recorded setting is ``bench/configs/nfq-cstr.yaml``. Protocol: the
+iterative-table protocol of NFQ 2005 (:mod:`loopfit.nfq_tables`) on ``cstr-temperature``:
+greedy 200-cycle training episodes from x1 in [0.5, 0.6], x2 in [2.55, 2.95], h in [-0.1, 0.1],
+NFQ after every episode, every policy tested on the 200 test starts x 500 cycles; successful
+when no start runs away and every one ends in the temperature band; cost = mean cycles outside
+the band. The designed controllers on the same test set: the analytical nonlinear controller
+(:class:`~loopfit.control.analytic.CstrLinearisingController`) and the LQR on the one-cycle map
+at the steady state (seed 000's "linear, analytically derived" controller).
+
+Seed 000 gives no table, only that its online neural RL controller took about 50,000 episodes
+(SPECS.md sect. 3.3: "often 1e5 to 1e6 episodes required" before batch RL).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from loopfit.nfq_tables import main
+
+PAPER = {  # seed 000, "Control of a chemical reaction by heating/cooling" (SPECS.md 3.3)
+    "source": "seed 000 (online neural RL)",
+    "first": {"episodes": "about 50,000"},
+}
+
+if __name__ == "__main__":
+    main(
+        "nfq-cstr",
+        "cstr-temperature",
+        PAPER,
+        default_episodes=100,
+        default_trials=5,
+        default_config=Path(__file__).parent / "configs" / "nfq-cstr.yaml",
+    )
