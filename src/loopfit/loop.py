@@ -7,6 +7,7 @@ end drop out of the batch, so a batch of mostly failing policies costs little.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,6 +49,30 @@ class Trajectories:
 
 
 @dataclass(frozen=True)
+class Step:
+    """One control cycle of the B' still-running episodes, as an online learner sees it.
+
+    ``observation`` is what the controller acted on (with the task's observation noise, if
+    any); ``next_observation`` is the noise-free observation of the successor (the next cycle
+    draws fresh noise). ``failure`` (S-, terminal with target C-), ``terminal`` (failure, or
+    goal under TG) and ``truncated`` (time limit: bootstrap through it) are kept apart as
+    everywhere in loopfit. ``action_index`` is ``None`` when the inputs are not from the
+    task's action set.
+    """
+
+    episode: np.ndarray  # (B',) episode ids
+    time: int  # cycle index within the episodes
+    observation: np.ndarray  # (B', d)
+    action: np.ndarray  # (B', m) inputs applied (before input noise)
+    action_index: np.ndarray | None  # (B',) index into task.actions, or None
+    cost: np.ndarray  # (B',)
+    next_observation: np.ndarray  # (B', d)
+    failure: np.ndarray  # (B',)
+    terminal: np.ndarray  # (B',)
+    truncated: np.ndarray  # (B',)
+
+
+@dataclass(frozen=True)
 class Rollout:
     """What a batch of closed-loop episodes returns."""
 
@@ -67,6 +92,7 @@ def run_episodes(
     first_episode_id: int = 0,
     stop_on_failure: bool = False,
     rng: np.random.Generator | None = None,
+    on_step: Callable[[Step], None] | None = None,
 ) -> Rollout:
     """Run ``len(starts)`` episodes of at most ``max_cycles`` cycles each, batched.
 
@@ -88,6 +114,9 @@ def run_episodes(
     rng
         Source of the task's noise and exogenous changes (``task.stochastic``); ``None``
         seeds one from ``task.test_seed``, so an unseeded run is still reproducible.
+    on_step
+        Called after every cycle with its :class:`Step` (how online learners learn while they
+        act), before the next observation is taken.
 
     Raises
     ------
@@ -147,7 +176,7 @@ def run_episodes(
                 raise ValueError(
                     f"controller returned inputs of shape {u.shape}, expected ({len(ids)}, {m})"
                 )
-            a_index = task.action_index(u) if record_transitions else None
+            a_index = task.action_index(u) if record_transitions or on_step is not None else None
         applied = u if task.input_noise is None else task.input_noise(u, rng)
         x_next = plant.step(x, applied)
         outcome = task.outcome(x, u, x_next)
@@ -162,6 +191,21 @@ def run_episodes(
             )
         fail, goal_next, terminal = outcome.failure, outcome.goal, outcome.terminal
         trunc = ~terminal & (t + 1 == max_cycles)
+        if on_step is not None:
+            on_step(
+                Step(
+                    episode=ids + first_episode_id,
+                    time=t,
+                    observation=obs,
+                    action=u,
+                    action_index=a_index,
+                    cost=cost,
+                    next_observation=task.observation(x_next),
+                    failure=fail,
+                    terminal=terminal,
+                    truncated=trunc,
+                )
+            )
 
         outside[ids] += ~in_goal
         touched[ids] |= in_goal | goal_next

@@ -95,7 +95,7 @@ def test_registry_builds_learners_and_their_settings():
     with pytest.raises(ValueError, match="unknown NFQConfig option"):
         learner_config("nfq", {"hiden": [3]})
     with pytest.raises(ValueError, match="unknown learner"):
-        learner_class("sarsa")
+        learner_class("dqn")
     for name in LEARNERS:
         assert learner_class(name).name == name
 

@@ -35,7 +35,7 @@ from loopfit.data.transitions import Transitions
 from loopfit.evaluation import Evaluation, evaluate
 from loopfit.experiment.config import LearnConfig
 from loopfit.learn.base import BatchLearner
-from loopfit.learn.network import MLP
+from loopfit.learn.models import Model, load_model
 from loopfit.learn.registry import learner_class, make_learner
 from loopfit.loop import EpisodeStats, Rollout, run_episodes
 from loopfit.tasks.base import Task
@@ -137,10 +137,10 @@ class RunDirectory:
         config = LearnConfig.load(self.config)
         return config, config.make_task(), learner_class(config.learner)
 
-    def load_networks(self, learner: BatchLearner, which: str) -> dict[str, MLP]:
-        """The stored networks of ``learner``'s kind for the latest or best policy."""
+    def load_networks(self, learner: BatchLearner, which: str) -> dict[str, Model]:
+        """The stored models of ``learner``'s kind for the latest or best policy."""
         return {
-            name: MLP.load(self.network_file(name, index, which))
+            name: load_model(self.network_file(name, index, which))
             for index, name in enumerate(learner.networks())
         }
 
@@ -158,7 +158,7 @@ class RunDirectory:
             raise FileNotFoundError(
                 f"{self.path} holds no network yet ({', '.join(missing)} missing)"
             )
-        return cls.controller_from_networks(task, {n: MLP.load(p) for n, p in paths.items()})
+        return cls.controller_from_networks(task, {n: load_model(p) for n, p in paths.items()})
 
 
 def environment_info() -> dict[str, str]:
@@ -179,7 +179,7 @@ def _atomic_write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def _save_network(net: MLP, path: Path) -> None:
+def _save_network(net: Model, path: Path) -> None:
     tmp = path.with_name(path.name + ".tmp")
     net.save(tmp)
     os.replace(tmp, path)
@@ -314,14 +314,18 @@ def _collect_round(
     episodes run together draws its exploration and noise from its first episode's (with one
     episode per round this is NFQ 2005's protocol, reproduced exactly). An episode before
     ``prior_episodes`` runs the prior controller; of the others, the first
-    ``greedy_per_round`` of the round run greedily and the rest with exploration ``epsilon``.
-    Episodes with the same controller run batched in one closed loop.
+    ``greedy_per_round`` of the round run greedily and the rest with exploration ``epsilon``;
+    an online learner runs every episode with its exploring controller and learns from every
+    cycle of it (prior episodes included). Episodes with the same controller run batched in
+    one closed loop.
     """
     groups: dict[str, list[int]] = {}
     for i in range(n):
         episode = first_episode + i
         if prior is not None and episode < config.prior_episodes:
             kind = "prior"
+        elif learner.online:
+            kind = "explore"  # an online learner explores by its own schedule and learns
         elif i < config.greedy_per_round or config.epsilon == 0:
             kind = "greedy"
         else:
@@ -340,9 +344,16 @@ def _collect_round(
             controller = learner.controller()
         else:
             controller = learner.exploring_controller(config.epsilon, rng)
+        on_step = learner.observe if learner.online else None  # type: ignore[attr-defined]
         rollouts.append(
             run_episodes(
-                task, controller, starts, task.train_cycles, first_episode_id=episodes[0], rng=rng
+                task,
+                controller,
+                starts,
+                task.train_cycles,
+                first_episode_id=episodes[0],
+                rng=rng,
+                on_step=on_step,
             )
         )
     return rollouts

@@ -22,7 +22,7 @@ import numpy as np
 
 from loopfit.control.base import Controller, DiscreteController, EpsilonGreedy
 from loopfit.data.transitions import Transitions
-from loopfit.learn.network import MLP
+from loopfit.learn.models import Model
 from loopfit.tasks.base import Task
 
 
@@ -33,6 +33,8 @@ class BatchLearner(ABC):
     name: ClassVar[str]
     #: whether the learner asks the plant model for successors (NFVI, NFPI with a model)
     model_based: ClassVar[bool] = False
+    #: whether the learner learns during its episodes (:mod:`loopfit.learn.online`)
+    online: ClassVar[bool] = False
 
     task: Task
     iterations: int
@@ -55,17 +57,18 @@ class BatchLearner(ABC):
         """
 
     @abstractmethod
-    def networks(self) -> dict[str, MLP]:
-        """The learner's networks by name, the main one first (what a run directory stores)."""
+    def networks(self) -> dict[str, Model]:
+        """The learner's models by name, the main one first (what a run directory stores):
+        networks (:class:`~loopfit.learn.network.MLP`) or array models (a Q table)."""
 
     @abstractmethod
-    def load_networks(self, networks: dict[str, MLP]) -> None:
-        """Continue from stored networks (resuming a run)."""
+    def load_networks(self, networks: dict[str, Model]) -> None:
+        """Continue from stored models (resuming a run)."""
 
     @classmethod
     @abstractmethod
-    def controller_from_networks(cls, task: Task, networks: dict[str, MLP]) -> Controller:
-        """Rebuild the greedy controller from stored networks, without the learner's state."""
+    def controller_from_networks(cls, task: Task, networks: dict[str, Model]) -> Controller:
+        """Rebuild the greedy controller from stored models, without the learner's state."""
 
 
 def bootstrapped_targets(

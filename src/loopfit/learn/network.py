@@ -112,6 +112,24 @@ class MLP:
             h = activate_(act, torch.addmm(b, h, W.T))
         return h
 
+    def forward(self, x: torch.Tensor, theta: torch.Tensor | None = None) -> torch.Tensor:
+        """Differentiable outputs (B, outputs) for raw inputs ``x`` (B, inputs).
+
+        Autograd flows into ``x`` and into ``theta`` (default: the parameters; pass a tensor
+        with ``requires_grad`` to train with a torch optimiser, as the online learners do).
+        Nothing is done in place.
+        """
+        h = self.normalise(x)
+        for (W, b), act in zip(self.layers(theta), self.spec.activations(), strict=True):
+            h = torch.addmm(b, h, W.T)
+            if act == "sigmoid":
+                h = torch.sigmoid(h)
+            elif act == "tanh":
+                h = torch.tanh(h)
+            elif act == "relu":
+                h = torch.relu(h)
+        return h
+
     def predict(self, x: np.ndarray | torch.Tensor) -> np.ndarray:
         """Network outputs (B, outputs) for raw inputs x (B, inputs)."""
         t = torch.as_tensor(np.asarray(x, dtype=np.float32))
