@@ -89,3 +89,28 @@ def test_a_quantised_pd_controller_settles_all_three_seed_cases():
     ctrl = _QuantisedPD(task.actions, task.plant.hover()[1])
     out = run_episodes(task, ctrl, task.test_start_states(), task.test_cycles)
     assert not out.stats.failed.any() and out.stats.ended_in_goal.all()
+
+
+def test_seed001_rewards_r2_to_r4_as_costs_by_hand():
+    from loopfit.tasks import make_task
+
+    vmax = 255.0
+    # states (z_err, z_dot, omega, z_d, pwm_prev1): below and climbing, above and climbing, at rest
+    x = np.array([[-1.0, 0.5, 485.0, 3.0, 121.0], [1.0, 0.5, 485.0, 3.0, 131.0], [0, 0, 485, 3, 0]])
+    pwm = np.array([[131.0], [121.0], [121.0]])
+    c1 = 1e-2 * (1 - np.exp(-np.abs(x[:, 0])))
+    level = 1e-3 * ((pwm[:, 0] - 121.0) / vmax) ** 2
+    change = 1e-3 * ((pwm[:, 0] - x[:, 4]) / vmax) ** 2
+    r2 = make_task("quadrotor-altitude-r2")
+    np.testing.assert_allclose(r2.immediate_cost(x[:, :4], pwm, x[:, :4]), c1 + level)
+    r3 = make_task("quadrotor-altitude-r3")
+    np.testing.assert_allclose(r3.immediate_cost(x, pwm, x), c1 + level + change)
+    r4 = make_task("quadrotor-altitude-r4")
+    towards = np.array([1.0, 0.0, 1.0])  # climbing from below: towards; from above: away
+    expected = 1e-2 * (1 - np.exp(-np.abs(x[:, 1])) * towards) + change
+    np.testing.assert_allclose(r4.immediate_cost(x, pwm, x), expected)
+    assert r3.plant.state_names[-1] == "pwm_prev1" and r4.observation(x).shape == (3, 4)
+    with pytest.raises(ValueError, match="prev_pwm_index"):
+        quad_tasks.AltitudeCost(reward=3)
+    with pytest.raises(ValueError, match="1, 2, 3 or 4"):
+        quad_tasks.AltitudeCost(reward=5)

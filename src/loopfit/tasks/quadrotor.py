@@ -30,26 +30,77 @@ def _box(**bounds: tuple[float, float] | float) -> Box:
 
 @dataclass(frozen=True)
 class AltitudeCost:
-    """Seed 001's reward R1 = K_z exp(-abs(z_err)) as a cost: c(s) = K_z (1 - exp(-abs(z_err))).
+    """Seed 001's rewards R1 to R4 (eqs. 4.11 to 4.14) as costs, c = (largest reward) - R.
 
-    c = K_z - R1: zero at the set-point, rising to K_z far from it, so 0 <= c < K_z <= 1. Over a
-    fixed-length episode, minimising the summed cost is maximising the summed R1. Where an
-    episode ends early by failure the two differ: the seed's agent simply loses the rewards it
-    would still have collected, while here failure carries the terminal cost C- = 1.
-    The cost belongs to the state in which the action is taken (seed 000's convention).
+    With z_err = z - z_d, v the pwm applied, v_g = ``hover_pwm``, v_max = ``pwm_max`` and
+    dv = v - v_prev (the previous pwm, state column ``prev_pwm_index``; R3 and R4 only):
+
+    - R1 = K_z exp(-abs(z_err)), as c1 = K_z (1 - exp(-abs(z_err)))
+    - R2 = R1 - K_v ((v - v_g) / v_max)^2, as c2 = c1 + K_v ((v - v_g) / v_max)^2
+    - R3 = R2 - K_dv (dv / v_max)^2, as c3 = c2 + K_dv (dv / v_max)^2
+    - R4 = K_zdot exp(-abs(z_dot)) - K_dv (dv / v_max)^2 while the quadrotor moves towards
+      z_d (sign(z_dot) != sign(z_err)) or slower than epsilon = 0.02 m/s, else
+      -K_dv (dv / v_max)^2; as c4 = K_zdot (1 - exp(-abs(z_dot)) [towards]) + K_dv (...)^2.
+      (The thesis prints the condition as sgn(z_dot) != sgn(z_dot); the text around it says
+      "velocity in the direction of the desired altitude", which is what we implement.)
+
+    Constants: K_z = 1e-2 (seed 001), K_v = K_dv = 1e-3 (SPECS.md 3.4), K_zdot = 1e-2 ("as
+    before"). Every cost lies in [0, 0.012), so sums over an episode fit sigmoid Q outputs.
+    Over a fixed-length episode minimising the summed cost is maximising the summed reward;
+    where an episode ends early by failure the two differ: the seed's agent loses the rewards it
+    would still have collected, here failure carries the terminal cost C- = 1. The cost belongs
+    to the state in which the action is taken (seed 000's convention).
     """
 
     k_z: float = 1e-2
     z_err_index: int = 0
+    reward: int = 1
+    k_v: float = 1e-3
+    k_dv: float = 1e-3
+    k_zdot: float = 1e-2
+    hover_pwm: float = 121.0
+    pwm_max: float = PWM_MAX
+    approach_tolerance_m_s: float = 0.02
+    z_dot_index: int = 1
+    prev_pwm_index: int | None = None
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.k_z) and 0 < self.k_z <= 1):
             raise ValueError(f"AltitudeCost.k_z must lie in (0, 1], got {self.k_z!r}")
+        if self.reward not in (1, 2, 3, 4):
+            raise ValueError(
+                f"AltitudeCost.reward must be 1, 2, 3 or 4 (R1..R4), got {self.reward!r}"
+            )
+        if self.reward >= 3 and self.prev_pwm_index is None:
+            raise ValueError(
+                f"R{self.reward} penalises the input change: give prev_pwm_index, the state "
+                "column of the previous pwm (the lookback task's pwm_prev1)"
+            )
+        for name in ("k_v", "k_dv", "k_zdot", "approach_tolerance_m_s"):
+            if not (np.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
+                raise ValueError(f"AltitudeCost.{name} must be >= 0, got {getattr(self, name)!r}")
 
     def __call__(
         self, state: np.ndarray, action: np.ndarray, next_state: np.ndarray, goal: Box | None
     ) -> np.ndarray:
-        return self.k_z * (1.0 - np.exp(-np.abs(state[:, self.z_err_index])))
+        z_err = state[:, self.z_err_index]
+        if self.reward == 4:
+            z_dot = state[:, self.z_dot_index]
+            towards = (np.sign(z_dot) != np.sign(z_err)) | (
+                np.abs(z_dot) < self.approach_tolerance_m_s
+            )
+            cost = self.k_zdot * (1.0 - np.exp(-np.abs(z_dot)) * towards)
+        else:
+            cost = self.k_z * (1.0 - np.exp(-np.abs(z_err)))
+        if self.reward == 1:
+            return cost
+        pwm = np.asarray(action, dtype=np.float64).reshape(len(state), -1)[:, 0]
+        if self.reward in (2, 3):
+            cost = cost + self.k_v * ((pwm - self.hover_pwm) / self.pwm_max) ** 2
+        if self.reward >= 3:
+            change = pwm - state[:, self.prev_pwm_index]
+            cost = cost + self.k_dv * (change / self.pwm_max) ** 2
+        return cost
 
 
 @dataclass(frozen=True)
@@ -128,3 +179,36 @@ def quadrotor_altitude_lookback() -> Task:
         name="quadrotor-altitude-lookback",
         description="seed 001 quadrotor altitude observing (z_err, z_dot, z_ddot, previous pwm)",
     )
+
+
+def _with_reward(task: Task, reward: int, prev_pwm_index: int | None = None) -> Task:
+    return dataclasses.replace(
+        task,
+        name=f"quadrotor-altitude-r{reward}",
+        description=f"seed 001 quadrotor altitude with reward R{reward} as a cost",
+        cost=AltitudeCost(reward=reward, prev_pwm_index=prev_pwm_index),
+    )
+
+
+@register_task("quadrotor-altitude-r2")
+def quadrotor_altitude_r2() -> Task:
+    """``quadrotor-altitude`` with seed 001's R2 (eq. 4.12): R1 minus a penalty on the pwm's
+    distance from hover. Observation (z_err, z_dot, z_ddot), as the seed's R2 agent."""
+    return _with_reward(quadrotor_altitude(), 2)
+
+
+@register_task("quadrotor-altitude-r3")
+def quadrotor_altitude_r3() -> Task:
+    """``quadrotor-altitude-lookback`` with seed 001's R3 (eq. 4.13): R2 minus a penalty on the
+    change of the pwm; the previous pwm is the state's ``pwm_prev1`` (0 at the start, as in
+    the seed, whose reset could not set it)."""
+    task = quadrotor_altitude_lookback()
+    return _with_reward(task, 3, task.plant.state_index("pwm_prev1"))
+
+
+@register_task("quadrotor-altitude-r4")
+def quadrotor_altitude_r4() -> Task:
+    """``quadrotor-altitude-lookback`` with seed 001's R4 (eq. 4.14): a reward for velocity
+    towards the set-point (or below 0.02 m/s) minus the pwm-change penalty."""
+    task = quadrotor_altitude_lookback()
+    return _with_reward(task, 4, task.plant.state_index("pwm_prev1"))
