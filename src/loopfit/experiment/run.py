@@ -59,7 +59,12 @@ METRICS_COLUMNS = (
 
 @dataclass
 class PolicyRecord:
-    """A policy of NFQ 2005 Table 3: after how many episodes, cycles, seconds, at what cost."""
+    """A policy of NFQ 2005 Table 3: after how many episodes, cycles, seconds, at what cost.
+
+    ``cost`` is the mean number of test cycles outside the goal for a task with a goal (NFQ
+    2005's figure), and the mean summed immediate cost of the test episodes for a task without
+    one (the pendulum swing-up, where every cycle lies outside the non-existent goal).
+    """
 
     episode: int
     cycles: int
@@ -428,11 +433,12 @@ def _update_records(
 ) -> None:
     if not evaluation.success:
         return
+    has_goal = learner.task.goal is not None
     record = PolicyRecord(
         summary.episodes,
         summary.cycles_total,
         summary.cycles_total * dt_s,
-        evaluation.mean_cycles_outside_goal,
+        evaluation.mean_cycles_outside_goal if has_goal else evaluation.mean_cost,
     )
     if summary.first_success is None:
         summary.first_success = record

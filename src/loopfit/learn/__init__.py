@@ -7,27 +7,40 @@ plant model) and ``NFPI`` (fitted policy iteration, model-based or with rollouts
 ``nfpi``).
 """
 
+from loopfit.control.tabular import TabularPolicy
 from loopfit.learn.base import BatchLearner
+from loopfit.learn.ddpg import DDPG, DDPGConfig
+from loopfit.learn.discretise import DiscretiserSettings, StateDiscretiser
 from loopfit.learn.fitting import AdamConfig, AdamFitter, FitResult, RpropConfig, RpropFitter
 from loopfit.learn.lookahead import LookAheadController
 from loopfit.learn.network import MLP, MLPSpec
 from loopfit.learn.nfq import NFQ, GreedyQController, NFQConfig, q_all_actions
 from loopfit.learn.nfqca import NFQCA, NFQCAConfig, PolicyController
+from loopfit.learn.noise import GaussianNoise, NoiseConfig, OrnsteinUhlenbeckNoise
 from loopfit.learn.policy_iteration import NFPI, NFPIConfig
+from loopfit.learn.rbf_q import RBFFeatures, RBFQConfig, RBFQController, RBFQLearning
 from loopfit.learn.registry import LEARNERS, learner_class, make_learner
+from loopfit.learn.reinforce import REINFORCE, REINFORCEConfig, SoftmaxPolicy
+from loopfit.learn.tabular import SARSA, QLearning, TabularConfig
 from loopfit.learn.value_iteration import NFVI, NFVIConfig
 
 __all__ = [
+    "DDPG",
     "LEARNERS",
     "MLP",
     "NFPI",
     "NFQ",
     "NFQCA",
     "NFVI",
+    "REINFORCE",
+    "SARSA",
     "AdamConfig",
     "AdamFitter",
     "BatchLearner",
+    "DDPGConfig",
+    "DiscretiserSettings",
     "FitResult",
+    "GaussianNoise",
     "GreedyQController",
     "LookAheadController",
     "MLPSpec",
@@ -35,9 +48,21 @@ __all__ = [
     "NFQCAConfig",
     "NFQConfig",
     "NFVIConfig",
+    "NoiseConfig",
+    "OrnsteinUhlenbeckNoise",
     "PolicyController",
+    "QLearning",
+    "RBFFeatures",
+    "RBFQConfig",
+    "RBFQController",
+    "RBFQLearning",
+    "REINFORCEConfig",
     "RpropConfig",
     "RpropFitter",
+    "SoftmaxPolicy",
+    "StateDiscretiser",
+    "TabularConfig",
+    "TabularPolicy",
     "learner_class",
     "make_learner",
     "q_all_actions",

@@ -230,8 +230,12 @@ def differentiable_forward(
     return h
 
 
-class _BoundedMap:
-    """u = low + (y + 1) / 2 (high - low): a tanh output y in [-1, 1] onto the input box."""
+class BoundedMap:
+    """u = low + (y + 1) / 2 (high - low): a tanh output y in [-1, 1] onto the input box.
+
+    Shared by the actors of NFQCA and DDPG: ``inputs_t`` differentiably (torch, for the actor's
+    gradient through the critic), ``inputs`` for acting (numpy, clipped to the box).
+    """
 
     def __init__(self, low: np.ndarray, high: np.ndarray) -> None:
         self.low = np.asarray(low, dtype=np.float64).reshape(-1)
@@ -262,7 +266,7 @@ class PolicyController(Controller):
         if not np.all(low < high):
             raise ValueError(f"need low < high, got {low.tolist()}, {high.tolist()}")
         self.actor = actor
-        self._map = _BoundedMap(low, high)
+        self._map = BoundedMap(low, high)
         self.low, self.high = self._map.low, self._map.high
 
     def act(self, observations: np.ndarray) -> np.ndarray:
@@ -316,7 +320,7 @@ class NFQCA(BatchLearner):
         self.task = task
         self.config = cfg = config or NFQCAConfig()
         self.low, self.high = action_bounds(task)
-        self._map = _BoundedMap(self.low, self.high)
+        self._map = BoundedMap(self.low, self.high)
         self.obs_dim = task.observation(task.test_start_states(1)).shape[1]
         self.action_dim = task.plant.input_dim
         if len(self.low) != self.action_dim:

@@ -16,6 +16,11 @@ LEARNERS: dict[str, tuple[str, str, str]] = {
     "nfqca": ("loopfit.learn.nfqca", "NFQCA", "NFQCAConfig"),
     "nfvi": ("loopfit.learn.value_iteration", "NFVI", "NFVIConfig"),
     "nfpi": ("loopfit.learn.policy_iteration", "NFPI", "NFPIConfig"),
+    "qlearning": ("loopfit.learn.tabular", "QLearning", "TabularConfig"),
+    "sarsa": ("loopfit.learn.tabular", "SARSA", "TabularConfig"),
+    "reinforce": ("loopfit.learn.reinforce", "REINFORCE", "REINFORCEConfig"),
+    "rbfq": ("loopfit.learn.rbf_q", "RBFQLearning", "RBFQConfig"),
+    "ddpg": ("loopfit.learn.ddpg", "DDPG", "DDPGConfig"),
 }
 
 
