@@ -105,7 +105,12 @@ def learn_command(
     initial_data: Annotated[
         Path | None, typer.Option(help="start from stored transitions (a .parquet or run folder)")
     ] = None,
-    learner: Annotated[str, typer.Option(help="nfq, nfqca, nfvi or nfpi")] = "nfq",
+    learner: Annotated[
+        str,
+        typer.Option(
+            help="nfq, nfqca, nfvi, nfpi (batch); qlearning, sarsa, rbfq, reinforce, ddpg"
+        ),
+    ] = "nfq",
     option: Annotated[
         list[str] | None,
         typer.Option(

@@ -26,7 +26,10 @@ class LearnConfig:
 
     learner
         ``nfq`` (default), ``nfqca`` (continuous actions), ``nfvi`` (fitted value iteration with
-        the plant model) or ``nfpi`` (fitted policy iteration); see :mod:`loopfit.learn`.
+        the plant model) or ``nfpi`` (fitted policy iteration); see :mod:`loopfit.learn`. The
+        online baselines ``qlearning``, ``sarsa``, ``rbfq``, ``reinforce`` and ``ddpg``
+        (:mod:`loopfit.learn.online`, docs/online.md) learn during every episode with their own
+        exploration; ``epsilon`` and ``greedy_per_round`` then mean what each one documents.
     nfq
         NFQ's settings (used when ``learner`` is ``nfq``).
     options

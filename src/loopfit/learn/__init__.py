@@ -4,7 +4,9 @@
 and a policy network), ``NFVI`` (fitted value iteration with the
 plant model) and ``NFPI`` (fitted policy iteration, model-based or with rollouts) are
 :class:`BatchLearner` s, built by name with :func:`make_learner` (``nfq``, ``nfqca``, ``nfvi``,
-``nfpi``).
+``nfpi``). The online baselines ``QLearning``, ``SARSA``, ``RBFQLearning``, ``REINFORCE`` and
+``DDPG`` (``qlearning``, ``sarsa``, ``rbfq``, ``reinforce``, ``ddpg``) are
+:class:`~loopfit.learn.online.OnlineLearner` s of the same loop (docs/online.md).
 """
 
 from loopfit.control.tabular import TabularPolicy
