@@ -51,3 +51,11 @@ def test_minimum_time_cost_is_zero_in_goal_only():
 def test_action_index_maps_inputs_to_the_action_set():
     task = make_task("cartpole-regulator")
     np.testing.assert_array_equal(task.action_index(np.array([[10.0], [-10.0], [3.0]])), [1, 0, -1])
+
+
+def test_seed004_cartpole_task_is_cartpole_v0_shaped():
+    task = make_task("cartpole-balance-200")
+    assert task.train_cycles == task.test_cycles == 200 and task.gamma == 0.98
+    starts = task.test_start_states()
+    assert np.all(np.abs(starts) <= 0.05) and starts.shape == (1000, 4)
+    assert task.working == make_task("cartpole-balance").working

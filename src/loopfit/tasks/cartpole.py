@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from loopfit.plants.cartpole import CartPole
@@ -73,4 +75,26 @@ def cartpole_balance() -> Task:
         test_cycles=3000,
         cost=AvoidanceCost(),
         gamma=0.95,
+    )
+
+
+@register_task("cartpole-balance-200")
+def cartpole_balance_200() -> Task:
+    """Seed 004's cart-pole study: CartPole-v0's limits and starts, 200-cycle episodes.
+
+    Seed 004 (sect. 3, appendix I) learns on Gymnasium's CartPole-v0: failure at abs(theta) >
+    12 deg or abs(x) > 2.4 m, starts with all four variables uniform in [-0.05, 0.05], episodes
+    of at most 200 steps, "balanced" meaning 200 steps without failure; its agents discount by
+    0.98. Here on loopfit's cart-pole plant (the same Barto/Sutton/Florian equations, RK4
+    instead of Gymnasium's Euler step), avoidance cost, 200-cycle training and test episodes,
+    gamma 0.98. ``gym/CartPole-v1`` is Gymnasium's own environment for a step-for-step check.
+    """
+    return dataclasses.replace(
+        cartpole_balance(),
+        name="cartpole-balance-200",
+        description="seed 004: CartPole-v0's limits and starts, 200-cycle episodes (avoidance)",
+        train_starts=_box(x=0.05, x_dot=0.05, theta=0.05, theta_dot=0.05),
+        test_starts=_box(x=0.05, x_dot=0.05, theta=0.05, theta_dot=0.05),
+        test_cycles=200,
+        gamma=0.98,
     )

@@ -1,0 +1,182 @@
+"""Seed 004's cart-pole study: SARSA, Q-learning and RBF Q-learning, with NFQ beside them.
+
+Run with ``loopfit bench online-cartpole-study [--seeds 10] [--episodes 1500]
+[--nfq-episodes 100] [--workers 2]`` (then ``--report-only``); ``--quick`` for a smoke test.
+Protocol (seed 004 sect. 3 and appendix I, issue 6): task ``cartpole-balance-200``
+(CartPole-v0's limits and starts, 200-cycle episodes, gamma 0.98); each learner with its
+seed-004 defaults learns for ``--episodes`` episodes (NFQ: ``--nfq-episodes``, iterative greedy
+collection, three iterations per episode from fresh weights) at seeds 0..N-1, one episode per
+round. Per trial:
+
+* ``first_balanced``: the first training episode that ran all 200 cycles without failure
+  (seed 004: "for 200 time steps the pole is balanced");
+* ``first_success``: the first episode after which the greedy policy balanced all 1000 test
+  starts for 200 cycles (evaluated every ``--evaluate-every`` episodes for the online learners,
+  after every episode for NFQ);
+* the final greedy policy's balanced fraction, and its pole-angle range in degrees over the
+  200 cycles from the first test start, whole and after cycle 50 ("once balanced"; seed 004:
+  -3.43 to +2.29 deg for RBF-Q, then within [-1.14, 0]).
+
+Seed 004 reports each of its agents solving the task "within 1500 episodes" without a number;
+the goal of issue 6 is NFQ needing at least ten times fewer episodes than the online learners.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from loopfit.benchmarking import read_json, run_parallel, write_json
+
+TASK = "cartpole-balance-200"
+ONLINE = ("sarsa", "qlearning", "rbfq")
+NFQ_OPTIONS = {"iterations_per_episode": 3, "nfq": {"reinitialise": True}}
+
+
+def run_trial(learner: str, seed: int, episodes: int, every: int, out: str) -> dict:
+    """One learning run; its figures (module doc)."""
+    from loopfit.experiment import LearnConfig, RunDirectory, learn
+    from loopfit.loop import run_episodes
+    from loopfit.tasks import make_task
+
+    run_dir = Path(out) / learner / f"trial-{seed:03d}"
+    record_file = run_dir / "study.json"
+    done = read_json(record_file)
+    if done is not None and done.get("episodes") == episodes:
+        return {**done, "reused": True}
+    base = NFQ_OPTIONS if learner == "nfq" else {"evaluate_every": every}
+    config = LearnConfig.from_dict(
+        {**base, "task": TASK, "learner": learner, "episodes": episodes, "seed": seed}
+    )
+    started = time.perf_counter()
+    summary = learn(config, run_dir, force=True)
+    first_balanced = None
+    with open(RunDirectory(run_dir).metrics, newline="") as f:
+        for row in csv.DictReader(f):
+            if int(row["episode_cycles"]) == 200 and row["episode_failed"] == "False":
+                first_balanced = int(row["episode"])
+                break
+    task = make_task(TASK)
+    controller = RunDirectory(run_dir).load_controller("latest")
+    starts = task.test_start_states()
+    rollout = run_episodes(task, controller, starts, 200, record_trajectories=True)
+    theta = np.rad2deg(rollout.trajectories.states[0, :, 2])
+    theta = theta[np.isfinite(theta)]
+    record = {
+        "learner": learner,
+        "seed": seed,
+        "episodes": episodes,
+        "first_balanced": first_balanced,
+        "first_success": summary.first_success.episode if summary.first_success else None,
+        "final_balanced_fraction": float(np.mean(~rollout.stats.failed)),
+        "theta_range_deg": [float(theta.min()), float(theta.max())],
+        "theta_range_after_50_deg": (
+            [float(theta[50:].min()), float(theta[50:].max())] if len(theta) > 50 else None
+        ),
+        "wall_s": time.perf_counter() - started,
+    }
+    write_json(record_file, record)
+    return record
+
+
+def _stat(values: list) -> str:
+    found = [v for v in values if v is not None]
+    if not found:
+        return f"never (0 / {len(values)})"
+    return f"{np.mean(found):.1f} / {min(found)} / {max(found)} ({len(found)} / {len(values)})"
+
+
+def table(records: list[dict]) -> str:
+    """One row per learner: episodes to the first balanced episode and to a greedy success."""
+    lines = [
+        "| learner | first 200-cycle episode: mean / best / worst (trials) | "
+        "greedy success on 1000 starts: mean / best / worst (trials) | final policy balances | "
+        "pole angle range, first test start [deg] | wall time per trial [s] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for learner in ("nfq", *ONLINE):
+        rows = [r for r in records if r.get("learner") == learner]
+        if not rows:
+            continue
+        ranges = np.array([r["theta_range_deg"] for r in rows])
+        lines.append(
+            f"| {learner} | {_stat([r['first_balanced'] for r in rows])} | "
+            f"{_stat([r['first_success'] for r in rows])} | "
+            f"{np.mean([r['final_balanced_fraction'] for r in rows]):.1%} | "
+            f"{np.median(ranges[:, 0]):.2f} to {np.median(ranges[:, 1]):.2f} (median) | "
+            f"{np.mean([r['wall_s'] for r in rows]):.0f} |"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--episodes", type=int, default=1500)
+    parser.add_argument("--nfq-episodes", type=int, default=100)
+    parser.add_argument("--evaluate-every", type=int, default=50)
+    parser.add_argument("--learners", default="nfq," + ",".join(ONLINE))
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--out", type=Path, default=Path("bench/results/online-cartpole-study"))
+    parser.add_argument("--quick", action="store_true", help="2 seeds, 20 / 5 episodes")
+    parser.add_argument("--report-only", action="store_true")
+    args = parser.parse_args()
+    if args.quick:
+        args.seeds, args.episodes, args.nfq_episodes, args.evaluate_every = 2, 20, 5, 10
+        args.out = args.out.with_name(args.out.name + "-quick")
+    learners = [name.strip() for name in args.learners.split(",") if name.strip()]
+    unknown = set(learners) - {"nfq", *ONLINE}
+    if unknown:
+        parser.error(f"unknown learners {sorted(unknown)}; valid: nfq, {', '.join(ONLINE)}")
+    started = time.perf_counter()
+    jobs = []
+    for learner in learners:
+        episodes = args.nfq_episodes if learner == "nfq" else args.episodes
+        for seed in range(args.seeds):
+            jobs.append(
+                ((learner, seed), (learner, seed, episodes, args.evaluate_every, str(args.out)))
+            )
+    if args.report_only:
+        records = [
+            r
+            for (learner, seed), _ in jobs
+            if (r := read_json(args.out / learner / f"trial-{seed:03d}" / "study.json"))
+        ]
+    else:
+        records = run_parallel(
+            run_trial,
+            jobs,
+            args.workers,
+            on_result=lambda r: print(
+                f"{r.get('key')}: first balanced {r.get('first_balanced')}, "
+                f"greedy success {r.get('first_success')}",
+                flush=True,
+            ),
+        )
+    from loopfit.experiment.run import environment_info
+
+    results = {
+        "benchmark": "online-cartpole-study",
+        "date": time.strftime("%Y-%m-%d"),
+        "task": TASK,
+        "seeds": args.seeds,
+        "episodes": args.episodes,
+        "nfq_episodes": args.nfq_episodes,
+        "workers": args.workers,
+        "environment": environment_info(),
+        "wall_s": time.perf_counter() - started,
+        "errors": [r for r in records if "error" in r],
+        "trials": [r for r in records if "error" not in r],
+    }
+    write_json(args.out / "results.json", results)
+    print()
+    print(table(results["trials"]))
+
+
+if __name__ == "__main__":
+    main()
