@@ -201,7 +201,9 @@ class _GymObservation:
         obs = x[:, self.start : self.start + self.size]
         if self.n_discrete is None:
             return obs
-        return np.eye(self.n_discrete)[np.rint(obs[:, 0]).astype(np.int64)]
+        out = np.zeros((len(obs), self.n_discrete))
+        out[np.arange(len(obs)), np.rint(obs[:, 0]).astype(np.int64)] = 1.0
+        return out
 
 
 def task_from_gym(
