@@ -1,0 +1,184 @@
+"""Seed 001's DDPG on the pendulum, gamma 0.99 and 0.999, beside Stable-Baselines3's DDPG.
+
+Run with ``loopfit bench online-ddpg-pendulum [--seeds 3] [--episodes 100] [--workers 2]
+[--peers]`` (then ``--report-only``); ``--quick`` for a smoke test. Protocol (seed 001 sect.
+3.3, SPECS.md 3.4; issue 6): task ``pendulum-swingup`` (Gymnasium Pendulum-v1's dynamics to
+1e-9, cost = -reward, 200-cycle episodes); loopfit's DDPG with seed 001's settings (400-300
+networks, Adam 1e-4 / 1e-3, batch 64, tau 0.001, critic L2 1e-3, OU noise theta 0.15 sigma 0.2)
+for ``--episodes`` episodes (100 = 20k steps) at gamma 0.99 and 0.999. The greedy policy is
+tested on the task's test starts; the figure is the mean return (= -mean cost per episode)
+after the last episode and its best over the run. With ``--peers``, Stable-Baselines3's DDPG
+(its defaults, Gaussian action noise 0.1) learns on Gymnasium's Pendulum-v1 for the same
+number of steps and its deterministic policy is tested on the same starts through loopfit's
+loop. Published: the SB3 zoo reaches about -150 after 20k steps; seed 001 reports a swing-up
+before 200 episodes, better with gamma 0.999.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from loopfit.benchmarking import read_json, run_parallel, write_json
+from loopfit.control.base import Controller
+
+TASK = "pendulum-swingup"
+GAMMAS = (0.99, 0.999)
+
+
+def _test_return(task, controller) -> float:
+    from loopfit.evaluation import evaluate
+
+    return -evaluate(task, controller).mean_cost
+
+
+def run_ours(gamma: float, seed: int, episodes: int, out: str) -> dict:
+    from loopfit.experiment import LearnConfig, RunDirectory, learn
+    from loopfit.tasks import make_task
+
+    run_dir = Path(out) / f"loopfit-gamma{gamma}" / f"trial-{seed:03d}"
+    done = read_json(run_dir / "ddpg.json")
+    if done is not None and done.get("episodes") == episodes:
+        return {**done, "reused": True}
+    started = time.perf_counter()
+    config = LearnConfig(
+        task=TASK,
+        learner="ddpg",
+        episodes=episodes,
+        seed=seed,
+        iterations_per_episode=1,
+        evaluate_every=max(1, episodes // 10),
+        options={"gamma": gamma},
+    )
+    summary = learn(config, run_dir, force=True)
+    run = RunDirectory(run_dir)
+    task = make_task(TASK)
+    record = {
+        "who": f"loopfit DDPG, gamma {gamma}",
+        "seed": seed,
+        "episodes": episodes,
+        "final_return": _test_return(task, run.load_controller("latest")),
+        "best_return": -summary.best.cost if summary.best else None,
+        "wall_s": time.perf_counter() - started,
+    }
+    write_json(run_dir / "ddpg.json", record)
+    return record
+
+
+class _SB3Policy(Controller):
+    """A Stable-Baselines3 model as a loopfit controller (deterministic actions)."""
+
+    def __init__(self, model) -> None:
+        self.model = model
+
+    def act(self, observations: np.ndarray) -> np.ndarray:
+        actions, _ = self.model.predict(observations.astype(np.float32), deterministic=True)
+        return np.asarray(actions, dtype=np.float64).reshape(len(observations), -1)
+
+
+def run_peer(gamma: float, seed: int, episodes: int, out: str) -> dict:
+    try:
+        import gymnasium
+        from stable_baselines3 import DDPG
+        from stable_baselines3.common.noise import NormalActionNoise
+    except ImportError as error:  # the optional peers extra
+        raise RuntimeError(
+            f"--peers needs the peers extra (pip install -e .[peers]): {error}"
+        ) from None
+    from loopfit.tasks import make_task
+
+    record_file = Path(out) / f"sb3-gamma{gamma}" / f"trial-{seed:03d}.json"
+    done = read_json(record_file)
+    if done is not None and done.get("episodes") == episodes:
+        return {**done, "reused": True}
+    started = time.perf_counter()
+    env = gymnasium.make("Pendulum-v1")
+    noise = NormalActionNoise(np.zeros(1), 0.1 * np.ones(1))
+    model = DDPG("MlpPolicy", env, gamma=gamma, action_noise=noise, seed=seed, verbose=0)
+    model.learn(total_timesteps=episodes * 200)
+    policy = _SB3Policy(model)
+    record = {
+        "who": f"Stable-Baselines3 DDPG, gamma {gamma}",
+        "seed": seed,
+        "episodes": episodes,
+        "final_return": _test_return(make_task(TASK), policy),
+        "best_return": None,
+        "wall_s": time.perf_counter() - started,
+    }
+    write_json(record_file, record)
+    return record
+
+
+def _run(kind: str, gamma: float, seed: int, episodes: int, out: str) -> dict:
+    return (run_peer if kind == "sb3" else run_ours)(gamma, seed, episodes, out)
+
+
+def table(records: list[dict]) -> str:
+    lines = [
+        "| learner | test return after the last episode: mean (min, max) | best during the run | "
+        "wall time per trial [s] |",
+        "|---|---|---|---|",
+    ]
+    for who in dict.fromkeys(r["who"] for r in records):
+        rows = [r for r in records if r["who"] == who]
+        final = [r["final_return"] for r in rows]
+        best = [r["best_return"] for r in rows if r["best_return"] is not None]
+        lines.append(
+            f"| {who} | {np.mean(final):.1f} ({min(final):.1f}, {max(final):.1f}) | "
+            f"{np.mean(best):.1f} | {np.mean([r['wall_s'] for r in rows]):.0f} |"
+            if best
+            else f"| {who} | {np.mean(final):.1f} ({min(final):.1f}, {max(final):.1f}) | | "
+            f"{np.mean([r['wall_s'] for r in rows]):.0f} |"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--peers", action="store_true", help="also Stable-Baselines3's DDPG")
+    parser.add_argument("--out", type=Path, default=Path("bench/results/online-ddpg-pendulum"))
+    parser.add_argument("--quick", action="store_true", help="1 seed, 3 episodes")
+    args = parser.parse_args()
+    if args.quick:
+        args.seeds, args.episodes = 1, 3
+        args.out = args.out.with_name(args.out.name + "-quick")
+    kinds = ["loopfit", "sb3"] if args.peers else ["loopfit"]
+    jobs = [
+        ((kind, gamma, seed), (kind, gamma, seed, args.episodes, str(args.out)))
+        for kind in kinds
+        for gamma in GAMMAS
+        for seed in range(args.seeds)
+    ]
+    started = time.perf_counter()
+    records = run_parallel(_run, jobs, args.workers)
+    trials = [r for r in records if "error" not in r]
+    from loopfit.experiment.run import environment_info
+
+    write_json(
+        args.out / "results.json",
+        {
+            "benchmark": "online-ddpg-pendulum",
+            "date": time.strftime("%Y-%m-%d"),
+            "seeds": args.seeds,
+            "episodes": args.episodes,
+            "environment": environment_info(),
+            "wall_s": time.perf_counter() - started,
+            "errors": [r for r in records if "error" in r],
+            "trials": trials,
+        },
+    )
+    for error in (r for r in records if "error" in r):
+        print(f"{error['key']}: FAILED {error['error']}")
+    if trials:
+        print(table(trials))
+
+
+if __name__ == "__main__":
+    main()
