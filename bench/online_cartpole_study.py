@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.benchmarking import read_json, run_parallel, write_json
+from loopfit.benchmarking import read_json, recorded, run_parallel, write_json
 
 TASK = "cartpole-balance-200"
 ONLINE = ("sarsa", "qlearning", "rbfq")
@@ -39,16 +39,18 @@ NFQ_OPTIONS = {"iterations_per_episode": 3, "nfq": {"reinitialise": True}}
 
 
 def run_trial(learner: str, seed: int, episodes: int, every: int, out: str) -> dict:
-    """One learning run; its figures (module doc)."""
+    """One learning run's figures (module doc), reused when already recorded."""
+    run_dir = Path(out) / learner / f"trial-{seed:03d}"
+    return recorded(
+        run_dir / "study.json", episodes, lambda: _learn(learner, seed, episodes, every, run_dir)
+    )
+
+
+def _learn(learner: str, seed: int, episodes: int, every: int, run_dir: Path) -> dict:
     from loopfit.experiment import LearnConfig, RunDirectory, learn
     from loopfit.loop import run_episodes
     from loopfit.tasks import make_task
 
-    run_dir = Path(out) / learner / f"trial-{seed:03d}"
-    record_file = run_dir / "study.json"
-    done = read_json(record_file)
-    if done is not None and done.get("episodes") == episodes:
-        return {**done, "reused": True}
     base = NFQ_OPTIONS if learner == "nfq" else {"evaluate_every": every}
     config = LearnConfig.from_dict(
         {**base, "task": TASK, "learner": learner, "episodes": episodes, "seed": seed}
@@ -67,7 +69,7 @@ def run_trial(learner: str, seed: int, episodes: int, every: int, out: str) -> d
     rollout = run_episodes(task, controller, starts, 200, record_trajectories=True)
     theta = np.rad2deg(rollout.trajectories.states[0, :, 2])
     theta = theta[np.isfinite(theta)]
-    record = {
+    return {
         "learner": learner,
         "seed": seed,
         "episodes": episodes,
@@ -80,8 +82,6 @@ def run_trial(learner: str, seed: int, episodes: int, every: int, out: str) -> d
         ),
         "wall_s": time.perf_counter() - started,
     }
-    write_json(record_file, record)
-    return record
 
 
 def _stat(values: list) -> str:

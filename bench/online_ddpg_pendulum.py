@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.benchmarking import read_json, run_parallel, write_json
+from loopfit.benchmarking import recorded, run_parallel, write_json
 from loopfit.control.base import Controller
 
 TASK = "pendulum-swingup"
@@ -37,13 +37,14 @@ def _test_return(task, controller) -> float:
 
 
 def run_ours(gamma: float, seed: int, episodes: int, out: str) -> dict:
+    run_dir = Path(out) / f"loopfit-gamma{gamma}" / f"trial-{seed:03d}"
+    return recorded(run_dir / "ddpg.json", episodes, lambda: _learn(gamma, seed, episodes, run_dir))
+
+
+def _learn(gamma: float, seed: int, episodes: int, run_dir: Path) -> dict:
     from loopfit.experiment import LearnConfig, RunDirectory, learn
     from loopfit.tasks import make_task
 
-    run_dir = Path(out) / f"loopfit-gamma{gamma}" / f"trial-{seed:03d}"
-    done = read_json(run_dir / "ddpg.json")
-    if done is not None and done.get("episodes") == episodes:
-        return {**done, "reused": True}
     started = time.perf_counter()
     config = LearnConfig(
         task=TASK,
@@ -57,7 +58,7 @@ def run_ours(gamma: float, seed: int, episodes: int, out: str) -> dict:
     summary = learn(config, run_dir, force=True)
     run = RunDirectory(run_dir)
     task = make_task(TASK)
-    record = {
+    return {
         "who": f"loopfit DDPG, gamma {gamma}",
         "seed": seed,
         "episodes": episodes,
@@ -65,8 +66,6 @@ def run_ours(gamma: float, seed: int, episodes: int, out: str) -> dict:
         "best_return": -summary.best.cost if summary.best else None,
         "wall_s": time.perf_counter() - started,
     }
-    write_json(run_dir / "ddpg.json", record)
-    return record
 
 
 class _SB3Policy(Controller):
@@ -92,25 +91,23 @@ def run_peer(gamma: float, seed: int, episodes: int, out: str) -> dict:
     from loopfit.tasks import make_task
 
     record_file = Path(out) / f"sb3-gamma{gamma}" / f"trial-{seed:03d}.json"
-    done = read_json(record_file)
-    if done is not None and done.get("episodes") == episodes:
-        return {**done, "reused": True}
-    started = time.perf_counter()
-    env = gymnasium.make("Pendulum-v1")
-    noise = NormalActionNoise(np.zeros(1), 0.1 * np.ones(1))
-    model = DDPG("MlpPolicy", env, gamma=gamma, action_noise=noise, seed=seed, verbose=0)
-    model.learn(total_timesteps=episodes * 200)
-    policy = _SB3Policy(model)
-    record = {
-        "who": f"Stable-Baselines3 DDPG, gamma {gamma}",
-        "seed": seed,
-        "episodes": episodes,
-        "final_return": _test_return(make_task(TASK), policy),
-        "best_return": None,
-        "wall_s": time.perf_counter() - started,
-    }
-    write_json(record_file, record)
-    return record
+
+    def train_and_test() -> dict:
+        started = time.perf_counter()
+        env = gymnasium.make("Pendulum-v1")
+        noise = NormalActionNoise(np.zeros(1), 0.1 * np.ones(1))
+        model = DDPG("MlpPolicy", env, gamma=gamma, action_noise=noise, seed=seed, verbose=0)
+        model.learn(total_timesteps=episodes * 200)
+        return {
+            "who": f"Stable-Baselines3 DDPG, gamma {gamma}",
+            "seed": seed,
+            "episodes": episodes,
+            "final_return": _test_return(make_task(TASK), _SB3Policy(model)),
+            "best_return": None,
+            "wall_s": time.perf_counter() - started,
+        }
+
+    return recorded(record_file, episodes, train_and_test)
 
 
 def _run(kind: str, gamma: float, seed: int, episodes: int, out: str) -> dict:

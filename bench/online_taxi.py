@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.benchmarking import read_json, run_parallel, write_json
+from loopfit.benchmarking import read_json, recorded, run_parallel, write_json
 
 SCHEDULES = {
     "epsilon 0.1": 0.1,
@@ -34,15 +34,15 @@ WINDOW = 500
 
 
 def run_trial(label: str, seed: int, episodes: int, out: str) -> dict:
-    """One Q-learning run; per-episode training returns and the greedy tests."""
+    """One Q-learning run: per-episode training returns and the greedy tests (reused if done)."""
+    run_dir = _trial_dir(out, label, seed)
+    return recorded(run_dir / "taxi.json", episodes, lambda: _learn(label, seed, episodes, run_dir))
+
+
+def _learn(label: str, seed: int, episodes: int, run_dir: Path) -> dict:
     from loopfit.experiment import LearnConfig, learn
     from loopfit.tasks import make_task
 
-    run_dir = _trial_dir(out, label, seed)
-    record_file = run_dir / "taxi.json"
-    done = read_json(record_file)
-    if done is not None and done.get("episodes") == episodes:
-        return {**done, "reused": True}
     config = LearnConfig(
         task="gym/Taxi",
         learner="qlearning",
@@ -68,7 +68,7 @@ def run_trial(label: str, seed: int, episodes: int, out: str) -> dict:
                         "mean_cycles": float(row["eval_mean_cycles_outside_goal"]),
                     }
                 )
-    record = {
+    return {
         "schedule": label,
         "seed": seed,
         "episodes": episodes,
@@ -76,8 +76,6 @@ def run_trial(label: str, seed: int, episodes: int, out: str) -> dict:
         "tests": tests,
         "wall_s": time.perf_counter() - started,
     }
-    write_json(record_file, record)
-    return record
 
 
 def table(records: list[dict], episodes: int) -> str:

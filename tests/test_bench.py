@@ -77,3 +77,20 @@ def test_throughput_benchmark_measures_both_libraries_and_checks_parity(tmp_path
     assert result["euler_parity_max_abs_difference"] < 1e-9
     assert [r["batch"] for r in result["rows"]] == [1, 8]
     assert all(v > 0 for r in result["rows"] for k, v in r.items() if k != "batch")
+
+
+def test_recorded_trials_are_reused_only_for_the_same_budget(tmp_path):
+    from loopfit.benchmarking import recorded
+
+    calls = []
+
+    def compute(episodes):
+        calls.append(episodes)
+        return {"episodes": episodes, "value": len(calls)}
+
+    path = tmp_path / "trial" / "record.json"
+    first = recorded(path, 5, lambda: compute(5))
+    again = recorded(path, 5, lambda: compute(5))
+    longer = recorded(path, 8, lambda: compute(8))
+    assert first == {"episodes": 5, "value": 1} and again == {**first, "reused": True}
+    assert longer["value"] == 2 and calls == [5, 8]

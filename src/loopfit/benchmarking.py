@@ -106,3 +106,17 @@ def write_json(path: str | Path, data: Any) -> None:
 def read_json(path: str | Path, default: Any = None) -> Any:
     path = Path(path)
     return json.loads(path.read_text()) if path.exists() else default
+
+
+def recorded(record_file: str | Path, episodes: int, compute: Callable[[], dict]) -> dict:
+    """A trial's record: the stored one when it was made for ``episodes``, else ``compute()``.
+
+    The record (a JSON object with an ``episodes`` field) is written atomically beside the
+    trial's run directory, so an interrupted benchmark resumes with the trials it lacks.
+    """
+    done = read_json(record_file)
+    if done is not None and done.get("episodes") == episodes:
+        return {**done, "reused": True}
+    record = compute()
+    write_json(record_file, record)
+    return record
