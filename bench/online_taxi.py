@@ -97,7 +97,10 @@ def table(records: list[dict], episodes: int) -> str:
         finals = [r["tests"][-1] for r in records if r["schedule"] == label and r["tests"]]
         delivered = np.mean([t["delivered"] for t in finals]) if finals else float("nan")
         last.append(f"{delivered:.0f} delivered")
-    lines.append("| greedy test at the end (of 1000 starts) | " + " | ".join(last) + " |")
+    from loopfit.tasks import make_task
+
+    n_starts = make_task("gym/Taxi").n_test_starts
+    lines.append(f"| greedy test at the end (of {n_starts} starts) | " + " | ".join(last) + " |")
     return "\n".join(lines)
 
 
