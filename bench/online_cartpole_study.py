@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.benchmarking import read_json, recorded, run_parallel, write_json
+from loopfit.benchmarking import read_json, recorded, run_parallel, write_results
 
 TASK = "cartpole-balance-200"
 ONLINE = ("sarsa", "qlearning", "rbfq")
@@ -158,24 +158,16 @@ def main() -> None:
                 flush=True,
             ),
         )
-    from loopfit.experiment.run import environment_info
-
-    results = {
-        "benchmark": "online-cartpole-study",
-        "date": time.strftime("%Y-%m-%d"),
+    settings = {
         "task": TASK,
         "seeds": args.seeds,
         "episodes": args.episodes,
         "nfq_episodes": args.nfq_episodes,
         "workers": args.workers,
-        "environment": environment_info(),
-        "wall_s": time.perf_counter() - started,
-        "errors": [r for r in records if "error" in r],
-        "trials": [r for r in records if "error" not in r],
     }
-    write_json(args.out / "results.json", results)
+    trials = write_results(args.out, "online-cartpole-study", settings, records, started)
     print()
-    print(table(results["trials"]))
+    print(table(trials))
 
 
 if __name__ == "__main__":

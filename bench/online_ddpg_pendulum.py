@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.benchmarking import recorded, run_parallel, write_json
+from loopfit.benchmarking import recorded, run_parallel, write_results
 from loopfit.control.base import Controller
 
 TASK = "pendulum-swingup"
@@ -155,22 +155,8 @@ def main() -> None:
     ]
     started = time.perf_counter()
     records = run_parallel(_run, jobs, args.workers)
-    trials = [r for r in records if "error" not in r]
-    from loopfit.experiment.run import environment_info
-
-    write_json(
-        args.out / "results.json",
-        {
-            "benchmark": "online-ddpg-pendulum",
-            "date": time.strftime("%Y-%m-%d"),
-            "seeds": args.seeds,
-            "episodes": args.episodes,
-            "environment": environment_info(),
-            "wall_s": time.perf_counter() - started,
-            "errors": [r for r in records if "error" in r],
-            "trials": trials,
-        },
-    )
+    settings = {"seeds": args.seeds, "episodes": args.episodes}
+    trials = write_results(args.out, "online-ddpg-pendulum", settings, records, started)
     for error in (r for r in records if "error" in r):
         print(f"{error['key']}: FAILED {error['error']}")
     if trials:

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.benchmarking import read_json, recorded, run_parallel, write_json
+from loopfit.benchmarking import read_json, recorded, run_parallel, write_results
 
 TASK = "cartpole-balance-200"
 VARIANTS = {"normalised returns": True, "raw returns": False}
@@ -128,22 +128,8 @@ def main() -> None:
         ]
     else:
         records = run_parallel(run_trial, jobs, args.workers)
-    trials = [r for r in records if "error" not in r]
-    from loopfit.experiment.run import environment_info
-
-    write_json(
-        args.out / "results.json",
-        {
-            "benchmark": "online-reinforce-cartpole",
-            "date": time.strftime("%Y-%m-%d"),
-            "seeds": args.seeds,
-            "episodes": args.episodes,
-            "environment": environment_info(),
-            "wall_s": time.perf_counter() - started,
-            "errors": [r for r in records if "error" in r],
-            "trials": trials,
-        },
-    )
+    settings = {"seeds": args.seeds, "episodes": args.episodes}
+    trials = write_results(args.out, "online-reinforce-cartpole", settings, records, started)
     print(table(trials))
 
 

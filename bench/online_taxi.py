@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.benchmarking import read_json, recorded, run_parallel, write_json
+from loopfit.benchmarking import read_json, recorded, run_parallel, write_results
 
 SCHEDULES = {
     "epsilon 0.1": 0.1,
@@ -126,23 +126,8 @@ def main() -> None:
         records = [r for _, a in jobs if (r := _stored(*a))]
     else:
         records = run_parallel(run_trial, jobs, args.workers)
-    trials = [r for r in records if "error" not in r]
-    from loopfit.experiment.run import environment_info
-
-    write_json(
-        args.out / "results.json",
-        {
-            "benchmark": "online-taxi",
-            "date": time.strftime("%Y-%m-%d"),
-            "seeds": args.seeds,
-            "episodes": args.episodes,
-            "workers": args.workers,
-            "environment": environment_info(),
-            "wall_s": time.perf_counter() - started,
-            "errors": [r for r in records if "error" in r],
-            "trial_wall_s": [r["wall_s"] for r in trials],
-        },
-    )
+    settings = {"seeds": args.seeds, "episodes": args.episodes, "workers": args.workers}
+    trials = write_results(args.out, "online-taxi", settings, records, started, keep_trials=False)
     print(table(trials, args.episodes))
 
 

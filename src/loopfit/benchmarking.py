@@ -120,3 +120,38 @@ def recorded(record_file: str | Path, episodes: int, compute: Callable[[], dict]
     record = compute()
     write_json(record_file, record)
     return record
+
+
+def write_results(
+    out: str | Path,
+    benchmark: str,
+    settings: dict[str, Any],
+    records: list[dict],
+    started: float,
+    keep_trials: bool = True,
+) -> list[dict]:
+    """Write ``out/results.json`` for a benchmark run; return the trials that ran.
+
+    The file holds the benchmark's name, the date, its ``settings``, the machine, the wall
+    time since ``started`` (a ``time.perf_counter()`` value), the error records, and the trial
+    records (or, without ``keep_trials``, only their ``wall_s``: for records too long to repeat).
+    """
+    import time
+
+    from loopfit.experiment.run import environment_info
+
+    trials = [r for r in records if "error" not in r]
+    results = {
+        "benchmark": benchmark,
+        "date": time.strftime("%Y-%m-%d"),
+        **settings,
+        "environment": environment_info(),
+        "wall_s": time.perf_counter() - started,
+        "errors": [r for r in records if "error" in r],
+    }
+    if keep_trials:
+        results["trials"] = trials
+    else:
+        results["trial_wall_s"] = [r["wall_s"] for r in trials]
+    write_json(Path(out) / "results.json", results)
+    return trials

@@ -62,7 +62,7 @@ from loopfit.evaluation import evaluate
 from loopfit.learn.base import bootstrapped_targets
 from loopfit.learn.models import Model
 from loopfit.learn.network import MLP, Activation, MLPSpec
-from loopfit.learn.nfqca import BoundedMap, PolicyController, action_bounds
+from loopfit.learn.nfqca import BoundedMap, PolicyController, action_bounds, critic_values
 from loopfit.learn.noise import NoiseConfig, NoiseProcess
 from loopfit.learn.online import OnlineLearner
 from loopfit.loop import Step
@@ -427,8 +427,7 @@ class DDPG(OnlineLearner):
 
     def q_values(self, observations: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """Q(o, a) (B,): the critic's expected discounted cost of inputs (B, m) in (B, d)."""
-        inputs = np.concatenate([observations, np.reshape(actions, (len(observations), -1))], 1)
-        return self.critic.predict(inputs)[:, 0].astype(np.float64)
+        return critic_values(self.critic, observations, actions)
 
     def critic_targets(self, batch: ReplayBatch) -> np.ndarray:
         """Targets y (N,) of the target networks: C- / c / c + gamma Q'(s', mu'(s'))."""

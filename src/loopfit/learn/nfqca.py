@@ -230,6 +230,12 @@ def differentiable_forward(
     return h
 
 
+def critic_values(critic: MLP, observations: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    """Q(o, a) (B,) of a critic whose input is the observation (B, d) beside the input (B, m)."""
+    inputs = np.concatenate([observations, np.reshape(actions, (len(observations), -1))], 1)
+    return critic.predict(inputs)[:, 0].astype(np.float64)
+
+
 class BoundedMap:
     """u = low + (y + 1) / 2 (high - low): a tanh output y in [-1, 1] onto the input box.
 
@@ -357,8 +363,7 @@ class NFQCA(BatchLearner):
 
     def q_values(self, observations: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """Q(o, a) (B,) of the current critic for observations (B, d) and inputs (B, m)."""
-        inputs = np.concatenate([observations, np.reshape(actions, (len(observations), -1))], 1)
-        return self.critic.predict(inputs)[:, 0].astype(np.float64)
+        return critic_values(self.critic, observations, actions)
 
     # -- the critic's pattern set -----------------------------------------------------------
     def critic_targets(self, transitions: Transitions) -> np.ndarray:
