@@ -37,6 +37,12 @@ def resolve_controller(task: Task, spec: str) -> tuple[str, Controller]:
     u_min, u_max = task.actions.min(axis=0), task.actions.max(axis=0)
     kind, _, arg = spec.partition(":")
     if kind == "lqr" and not arg:
+        if task.plant.name == "maglev":
+            from loopfit.control.baselines import baseline_controllers
+
+            return "LQR (set-point scheduled)", baseline_controllers(task)[
+                "LQR (set-point scheduled)"
+            ]
         if task.plant.name not in LQR_SETUPS:
             raise ValueError(f"no LQR setup for plant {task.plant.name!r} of task {task.name!r}")
         return "LQR", lqr_design(task).controller(u_min, u_max)

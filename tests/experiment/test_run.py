@@ -156,3 +156,28 @@ def test_prior_controller_collects_the_first_episodes_and_data_can_be_reused(tmp
     np.testing.assert_array_equal(both.state[: len(data)], data.state)
     with pytest.raises(ValueError, match="prior and prior_episodes"):
         LearnConfig(prior="lqr")
+
+
+def test_a_continuous_learner_gets_the_prior_controller_unquantised(tmp_path):
+    from loopfit.control.baselines import baseline_controllers
+    from loopfit.tasks import make_task
+
+    task = make_task("maglev-regulator")
+    config = LearnConfig(
+        task="maglev-regulator",
+        episodes=2,
+        prior="lqr",
+        prior_episodes=1,
+        learner="nfqca",
+        iterations_per_episode=1,
+        options={"critic_rprop": {"epochs": 2}, "actor_rprop": {"epochs": 2}},
+    )
+    learn(config, tmp_path / "run")
+    data = read_transitions(tmp_path / "run" / "transitions.parquet")
+    prior_rows = data.episode == 0
+    assert prior_rows.sum() == task.train_cycles  # the scheduled LQR never drops the ball
+    lqr = baseline_controllers(task)["LQR (set-point scheduled)"]
+    np.testing.assert_allclose(
+        data.action[prior_rows], lqr.act(data.state[prior_rows]), rtol=1e-6, atol=1e-6
+    )
+    assert not np.isin(data.action[prior_rows, 0], task.actions[:, 0]).all()

@@ -110,6 +110,27 @@ class NearestAction(DiscreteController):
         return distance.argmin(axis=1)
 
 
+class ClippedController(Controller):
+    """Clips any controller's input to [``low``, ``high``] (m,), e.g. a task's input bounds."""
+
+    def __init__(self, controller: Controller, low: np.ndarray, high: np.ndarray) -> None:
+        self.controller = controller
+        self.low = np.asarray(low, dtype=np.float64)
+        self.high = np.asarray(high, dtype=np.float64)
+        if self.low.shape != self.high.shape or np.any(self.low > self.high):
+            raise ValueError(f"need low <= high of one shape, got {self.low!r}, {self.high!r}")
+
+    def reset(self, n_episodes: int) -> None:
+        self.controller.reset(n_episodes)
+
+    def select(self, keep: np.ndarray) -> None:
+        self.controller.select(keep)
+
+    def act(self, observations: np.ndarray) -> np.ndarray:
+        u = np.asarray(self.controller.act(observations), dtype=np.float64)
+        return np.clip(u.reshape(len(observations), -1), self.low, self.high)
+
+
 class IncrementalOutput(Controller):
     """Runs a controller of the absolute input on a plant that integrates its input.
 

@@ -7,7 +7,7 @@ from typing import Literal
 
 import numpy as np
 
-from loopfit.control.analytic import CstrLinearisingController
+from loopfit.control.analytic import CstrLinearisingController, MaglevScheduledLQR
 from loopfit.control.base import Controller
 from loopfit.control.linear import nfq2005_cartpole_controller
 from loopfit.control.lqr import LQRDesign, design_lqr
@@ -37,9 +37,12 @@ class LQRSetup:
 # here an LQR on the one-cycle map at the unstable steady state (the increment is a jump, so the
 # flow Jacobian has no input column); the weight on h damps the integrating mode; (x1, x2, h)
 # weights (0, 1, 1) and R = 10 were the best of a 6 x 3 scan on the test starts (31.9 cycles
-# outside the goal; without the h weight most starts end in a limit cycle).
+# outside the goal; without the h weight most starts end in a limit cycle). Double cart-pole:
+# the weights with which tests/tasks/test_double_cartpole_tasks.py shows that the start sets are
+# solvable with the five voltage levels.
 LQR_SETUPS: dict[str, LQRSetup] = {
     "cartpole": LQRSetup(np.diag([10.0, 1.0, 10.0, 1.0]), np.array([[0.1]])),
+    "double_cartpole": LQRSetup(np.diag([100.0, 10.0, 100.0, 1.0, 100.0, 1.0]), np.array([[1.0]])),
     "cstr": LQRSetup(
         np.diag([0.0, 1.0, 1.0]), np.array([[10.0]]), at_hint_state=True, linearisation="step"
     ),
@@ -82,6 +85,10 @@ def baseline_controllers(task: Task) -> dict[str, Controller]:
     if task.plant.name == "cstr" and task.goal is not None:
         x2_d = float(task.goal.centre()[task.plant.state_index("x2")])
         baselines["analytical nonlinear"] = CstrLinearisingController(task.plant.params, x2_d)
+    if task.plant.name == "maglev":
+        baselines["LQR (set-point scheduled)"] = MaglevScheduledLQR(
+            task.plant.params, task.plant.dt_s, u_min=float(u_min[0]), u_max=float(u_max[0])
+        )
     if task.name in PID_GAINS:
         baselines["PID (GA-tuned)"] = pid_preset(task)
     return baselines

@@ -29,7 +29,7 @@ import numpy as np
 import torch
 
 from loopfit import __version__
-from loopfit.control.base import Controller, DiscreteController, NearestAction
+from loopfit.control.base import ClippedController, Controller, DiscreteController, NearestAction
 from loopfit.data.store import TransitionStore, read_transitions
 from loopfit.data.transitions import Transitions
 from loopfit.evaluation import Evaluation, evaluate
@@ -245,7 +245,7 @@ def learn(
         store.append(reused)
         start_episode = int(reused.episode.max()) + 1 if len(reused) else 0
         summary.episodes, summary.cycles_total = start_episode, len(reused)
-    prior = _prior_controller(config, task)
+    prior = _prior_controller(config, task, learner.continuous_actions)
     new_metrics = not run.metrics.exists() or not resume
     test_starts = task.test_start_states()
     started = time.perf_counter() - summary.wall_s
@@ -413,12 +413,16 @@ def _initial_transitions(path: str, task: Task) -> Transitions:
     return dataclasses.replace(data, episode=renumbered.astype(np.int64))
 
 
-def _prior_controller(config: LearnConfig, task: Task) -> DiscreteController | None:
+def _prior_controller(config: LearnConfig, task: Task, continuous: bool) -> Controller | None:
+    """The ``--prior`` controller: as designed for a continuous-action learner (its inputs
+    clipped to the task's input bounds), else mapped onto the task's action set."""
     if config.prior is None:
         return None
     from loopfit.compare import resolve_controller
 
     _, controller = resolve_controller(task, config.prior)
+    if continuous and task.input_bounds is not None:
+        return ClippedController(controller, task.input_bounds.low, task.input_bounds.high)
     if isinstance(controller, DiscreteController):
         return controller
     return NearestAction(controller, task.actions)

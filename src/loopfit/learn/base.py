@@ -35,6 +35,9 @@ class BatchLearner(ABC):
     model_based: ClassVar[bool] = False
     #: whether the learner learns during its episodes (:mod:`loopfit.learn.online`)
     online: ClassVar[bool] = False
+    #: whether the learner acts with inputs anywhere in ``task.input_bounds`` (NFQCA, DDPG)
+    #: rather than with the task's discrete action set
+    continuous_actions: ClassVar[bool] = False
 
     task: Task
     iterations: int

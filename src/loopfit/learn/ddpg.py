@@ -365,6 +365,7 @@ class DDPG(OnlineLearner):
     """
 
     name = "ddpg"
+    continuous_actions = True
 
     def __init__(self, task: Task, config: DDPGConfig | None = None, seed: int = 0) -> None:
         self.config = cfg = config or DDPGConfig()

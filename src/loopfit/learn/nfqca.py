@@ -321,6 +321,7 @@ class NFQCA(BatchLearner):
     """NFQCA on a task with continuous plant inputs in a box (see the module docstring)."""
 
     name = "nfqca"
+    continuous_actions = True
 
     def __init__(self, task: Task, config: NFQCAConfig | None = None, seed: int = 0) -> None:
         self.task = task
