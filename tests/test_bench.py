@@ -94,3 +94,35 @@ def test_recorded_trials_are_reused_only_for_the_same_budget(tmp_path):
     longer = recorded(path, 8, lambda: compute(8))
     assert first == {"episodes": 5, "value": 1} and again == {**first, "reused": True}
     assert longer["value"] == 2 and calls == [5, 8]
+
+
+def test_quadrotor_study_flies_the_three_cases_and_judges_against_the_pid():
+    study = _load("quadrotor_study")
+    from loopfit.control.presets import pid_preset
+    from loopfit.tasks import make_task
+
+    task = make_task("quadrotor-altitude")
+    cases, trajectories = study.fly_cases("PID", task.name, pid_preset(task))
+    assert list(cases) == list(study.CASES) and trajectories.states.shape[0] == 3
+    below, _, above = cases.values()
+    assert not any(c["failed"] for c in cases.values())
+    assert below["overshoot_percent"] > above["overshoot_percent"] > 0  # docs/benchmarks.md
+    pid = {"label": "PID", "episodes": None, "cases": cases}
+    better = {
+        "label": "better",
+        "episodes": 10,
+        "cases": {
+            case: {k: (v * 0.5 if isinstance(v, float) else v) for k, v in figures.items()}
+            for case, figures in cases.items()
+        },
+    }
+    worse_tv = {**better, "label": "erratic", "cases": {**better["cases"]}}
+    worse_tv["cases"][study.CASES[0]] = {
+        **better["cases"][study.CASES[0]],
+        "input_total_variation": 1e4,
+    }
+    assert study.beats_pid(better, pid) and not study.beats_pid(worse_tv, pid)
+    assert not study.beats_pid(pid, pid)  # ties are not better
+    text = study.table([pid, better, worse_tv])
+    assert text.endswith("Better than the PID on all five figures: better")
+    assert "| PID |  | below (z_err(0) = -1 m) | 0.45 |" in text

@@ -1,0 +1,219 @@
+"""Seed 001's quadrotor altitude study: DDPG with R2/R3/R4, NFQ, NFQCA and the GA-tuned PID.
+
+Run with ``loopfit bench quadrotor-study [--episodes 40] [--workers 2]`` (then
+``--report-only``); ``--quick`` for a smoke test. Protocol (seed 001 chapter 4, issue 6):
+
+* each learner trains on its task with seed 0 for ``--episodes`` episodes of 500 cycles (5 s at
+  100 Hz) from the training box z_err in [-2, 2] m, z_dot in [-2, 2] m/s:
+  DDPG (seed 001's settings, :class:`loopfit.learn.ddpg.DDPGConfig` defaults) on
+  ``quadrotor-altitude-r2`` (observation z_err, z_dot, z_ddot), ``-r3`` and ``-r4`` (the
+  lookback observation with the previous pwm); NFQ (one Q output per action on a 20-20 tanh
+  trunk, three iterations per episode from fresh weights) and NFQCA (Gaussian exploration 0.1)
+  on ``quadrotor-altitude`` (R1, the nine pwm levels for NFQ, pwm 0..255 for NFQCA), both at
+  gamma 0.98 (the task's 0.99999 is the DDPG setting: a bootstrapped sigmoid output cannot
+  hold a 500-cycle undiscounted sum);
+* the latest policy of each run and the GA-tuned PID (``bench/results/pid-quadrotor-altitude
+  .json``, gains in :data:`loopfit.control.presets.PID_GAINS`) fly seed 001's three evaluation
+  cases, z_err(0) = -1, 0, +1 m at rest, 500 cycles;
+* per case: rise time (10 % to 90 % of the step), settling time (2 % band), overshoot,
+  steady-state error (mean z_err over the last 10 % of the episode) and the input's total
+  variation (sum of abs(pwm changes)), from :func:`loopfit.metrics.response_metrics`; a
+  controller that leaves the working set (abs(z_err) > 2 m) is marked as failed.
+
+Seed 001's finding: only the RL controller removed the steady-state error, with a more erratic
+input than the PID. Issue 6's goal: a learned controller better than the PID on all five figures.
+Overlay plots per case go to ``<out>/case-*.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from loopfit.benchmarking import read_json, recorded, run_parallel, write_results
+
+CASES = ("below (z_err(0) = -1 m)", "at the set-point (z_err(0) = 0)", "above (z_err(0) = +1 m)")
+FIGURES = (
+    ("rise_time_s", "rise [s]"),
+    ("settling_time_s", "settling [s]"),
+    ("overshoot_percent", "overshoot [%]"),
+    ("steady_state_error", "steady-state error [m]"),
+    ("input_total_variation", "input TV [pwm]"),
+)
+_NFQ = {
+    "gamma": 0.98,
+    "iterations_per_episode": 3,
+    "nfq": {
+        "reinitialise": True,
+        "hidden": [20, 20],
+        "q_form": "per_action",
+        "hidden_activation": "tanh",
+        "hint_to_goal_repeat": 0,
+    },
+}
+LEARNERS: dict[str, tuple[str, dict]] = {
+    "DDPG R2": ("quadrotor-altitude-r2", {"learner": "ddpg", "iterations_per_episode": 1}),
+    "DDPG R3": ("quadrotor-altitude-r3", {"learner": "ddpg", "iterations_per_episode": 1}),
+    "DDPG R4": ("quadrotor-altitude-r4", {"learner": "ddpg", "iterations_per_episode": 1}),
+    "NFQ": ("quadrotor-altitude", _NFQ),
+    "NFQCA": (
+        "quadrotor-altitude",
+        {
+            "learner": "nfqca",
+            "gamma": 0.98,
+            "iterations_per_episode": 1,
+            "options": {"exploration": 0.1},
+        },
+    ),
+}
+
+
+def train(label: str, seed: int, episodes: int, out: str) -> dict:
+    """Train one learner (its run directory under ``out``); a finished record is reused."""
+    slug = label.lower().replace(" ", "-")
+    run_dir = Path(out) / slug / f"trial-{seed:03d}"
+    return recorded(
+        run_dir.parent / f"trial-{seed:03d}.json",
+        episodes,
+        lambda: _train(label, seed, episodes, run_dir),
+    )
+
+
+def _train(label: str, seed: int, episodes: int, run_dir: Path) -> dict:
+    from loopfit.experiment import LearnConfig, learn
+
+    task, overrides = LEARNERS[label]
+    started = time.perf_counter()
+    config = LearnConfig.from_dict(
+        {**overrides, "task": task, "episodes": episodes, "seed": seed, "evaluate_every": 5}
+    )
+    summary = learn(config, run_dir, force=True)
+    return {
+        "label": label,
+        "task": task,
+        "seed": seed,
+        "episodes": episodes,
+        "run_dir": str(run_dir),
+        "cycles": summary.cycles_total,
+        "wall_s": time.perf_counter() - started,
+    }
+
+
+def fly_cases(label: str, task_name: str, controller) -> tuple[dict, object]:
+    """The controller on seed 001's three cases: per-case figures and the trajectories."""
+    from loopfit.compare import compare
+    from loopfit.metrics import trajectory_metrics
+    from loopfit.tasks import make_task
+
+    task = make_task(task_name)
+    (row,) = compare(task, {label: controller}, variable="z_err", target=0.0)
+    metrics = trajectory_metrics(task, row.trajectories, "z_err", 0.0)
+    failed = row.trajectories.lengths < task.test_cycles
+    cases = {
+        case: {**m.as_dict(), "failed": bool(f)}
+        for case, m, f in zip(CASES, metrics, failed, strict=True)
+    }
+    base = make_task("quadrotor-altitude").plant.state_dim
+    trajectories = dataclasses.replace(
+        row.trajectories, states=row.trajectories.states[:, :, :base]
+    )
+    return cases, trajectories
+
+
+def evaluate_all(trained: list[dict], out: Path) -> list[dict]:
+    """Every trained policy and the GA-tuned PID on the three cases; overlay plots per case."""
+    from loopfit.control.presets import pid_preset
+    from loopfit.experiment import RunDirectory
+    from loopfit.report.plots import plot_comparison
+    from loopfit.tasks import make_task
+
+    base = make_task("quadrotor-altitude")
+    rows, overlays = [], {}
+    pid_cases, overlays["PID (GA-tuned)"] = fly_cases("PID (GA-tuned)", base.name, pid_preset(base))
+    rows.append({"label": "PID (GA-tuned)", "episodes": None, "cases": pid_cases})
+    for record in sorted(trained, key=lambda r: list(LEARNERS).index(r["label"])):
+        controller = RunDirectory(record["run_dir"]).load_controller("latest")
+        cases, overlays[record["label"]] = fly_cases(record["label"], record["task"], controller)
+        rows.append({"label": record["label"], "episodes": record["episodes"], "cases": cases})
+    for k in range(len(CASES)):
+        plot_comparison(base, overlays, k, out / f"case-{k}.png")
+    return rows
+
+
+def _number(value: float, failed: bool) -> str:
+    if failed:
+        return "failed"
+    return "-" if not np.isfinite(value) else f"{value:.3g}"
+
+
+def beats_pid(row: dict, pid: dict) -> bool:
+    """Better than the PID on all five figures (smaller rise, settling, overshoot, abs(SSE),
+    TV) in both step cases and no worse abs(SSE) and TV at the set-point; no failures."""
+    for case in CASES:
+        ours, theirs = row["cases"][case], pid["cases"][case]
+        if ours["failed"]:
+            return False
+        for key, _ in FIGURES:
+            a, b = ours[key], theirs[key]
+            if key == "steady_state_error":
+                a, b = abs(a), abs(b)
+            if np.isfinite(b) and not (np.isfinite(a) and a < b):
+                return False
+    return True
+
+
+def table(rows: list[dict]) -> str:
+    pid = rows[0]
+    header = "| controller | episodes | case | " + " | ".join(h for _, h in FIGURES) + " |"
+    lines = [header, "|---" * (3 + len(FIGURES)) + "|"]
+    for row in rows:
+        for case in CASES:
+            figures = row["cases"][case]
+            cells = " | ".join(_number(figures[k], figures["failed"]) for k, _ in FIGURES)
+            lines.append(f"| {row['label']} | {row['episodes'] or ''} | {case} | {cells} |")
+    winners = [r["label"] for r in rows[1:] if beats_pid(r, pid)]
+    lines.append("")
+    lines.append(
+        "Better than the PID on all five figures: " + (", ".join(winners) if winners else "none")
+    )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=40)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--learners", default=",".join(LEARNERS), help="comma-separated")
+    parser.add_argument("--out", type=Path, default=Path("bench/results/quadrotor-study"))
+    parser.add_argument("--quick", action="store_true", help="2 episodes per learner")
+    parser.add_argument("--report-only", action="store_true", help="table of the stored run")
+    args = parser.parse_args()
+    if args.quick:
+        args.episodes = 2
+        args.out = args.out.with_name(args.out.name + "-quick")
+    if args.report_only:
+        print(table(read_json(args.out / "results.json")["trials"]))
+        return
+    labels = [name.strip() for name in args.learners.split(",") if name.strip()]
+    unknown = sorted(set(labels) - set(LEARNERS))
+    if unknown:
+        raise SystemExit(f"unknown learners {unknown}; valid: {', '.join(LEARNERS)}")
+    started = time.perf_counter()
+    jobs = [(label, (label, args.seed, args.episodes, str(args.out))) for label in labels]
+    trained = run_parallel(train, jobs, args.workers)
+    for error in (r for r in trained if "error" in r):
+        print(f"{error['key']}: FAILED {error['error']}")
+    rows = evaluate_all([r for r in trained if "error" not in r], args.out)
+    settings = {"episodes": args.episodes, "seed": args.seed, "training": trained}
+    write_results(args.out, "quadrotor-study", settings, rows, started)
+    print(table(rows))
+
+
+if __name__ == "__main__":
+    main()
