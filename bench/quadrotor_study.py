@@ -12,11 +12,13 @@ Run with ``loopfit bench quadrotor-study [--episodes 40] [--workers 2]`` (then
   on ``quadrotor-altitude`` (R1, the nine pwm levels for NFQ, pwm 0..255 for NFQCA), both at
   gamma 0.98 (the task's 0.99999 is the DDPG setting: a bootstrapped sigmoid output cannot
   hold a 500-cycle undiscounted sum);
-* the latest policy of each run and the GA-tuned PID (``bench/results/pid-quadrotor-altitude
-  .json``, gains in :data:`loopfit.control.presets.PID_GAINS`) fly seed 001's three evaluation
-  cases, z_err(0) = -1, 0, +1 m at rest, 500 cycles;
+* each run evaluates its greedy policy on the three cases after every episode and keeps the
+  best (seed 001 reports "the best agent obtained"; a run with no successful policy, every
+  case ending within 0.05 m, gives its latest); it flies seed 001's three evaluation cases,
+  z_err(0) = -1, 0, +1 m at rest, 500 cycles, beside the GA-tuned PID
+  (``bench/results/pid-quadrotor-altitude.json``, :data:`loopfit.control.presets.PID_GAINS`);
 * per case: rise time (10 % to 90 % of the step), settling time (2 % band), overshoot,
-  steady-state error (mean z_err over the last 10 % of the episode) and the input's total
+  steady-state error (0 - mean z_err over the last 10 cycles) and the input's total
   variation (sum of abs(pwm changes)), from :func:`loopfit.metrics.response_metrics`; a
   controller that leaves the working set (abs(z_err) > 2 m) is marked as failed.
 
@@ -56,10 +58,12 @@ _NFQ = {
         "hint_to_goal_repeat": 0,
     },
 }
+# seed 001 sect. 4.3.1: "the use of L2 regularization of the critic networks was therefore omitted"
+_DDPG = {"learner": "ddpg", "iterations_per_episode": 1, "options": {"critic_weight_decay": 0.0}}
 LEARNERS: dict[str, tuple[str, dict]] = {
-    "DDPG R2": ("quadrotor-altitude-r2", {"learner": "ddpg", "iterations_per_episode": 1}),
-    "DDPG R3": ("quadrotor-altitude-r3", {"learner": "ddpg", "iterations_per_episode": 1}),
-    "DDPG R4": ("quadrotor-altitude-r4", {"learner": "ddpg", "iterations_per_episode": 1}),
+    "DDPG R2": ("quadrotor-altitude-r2", _DDPG),
+    "DDPG R3": ("quadrotor-altitude-r3", _DDPG),
+    "DDPG R4": ("quadrotor-altitude-r4", _DDPG),
     "NFQ": ("quadrotor-altitude", _NFQ),
     "NFQCA": (
         "quadrotor-altitude",
@@ -90,10 +94,12 @@ def _train(label: str, seed: int, episodes: int, run_dir: Path) -> dict:
     task, overrides = LEARNERS[label]
     started = time.perf_counter()
     config = LearnConfig.from_dict(
-        {**overrides, "task": task, "episodes": episodes, "seed": seed, "evaluate_every": 5}
+        {**overrides, "task": task, "episodes": episodes, "seed": seed, "evaluate_every": 1}
     )
     summary = learn(config, run_dir, force=True)
     return {
+        "policy": "best" if summary.best is not None else "latest",
+        "best_episode": summary.best.episode if summary.best is not None else None,
         "label": label,
         "task": task,
         "seed": seed,
@@ -137,9 +143,17 @@ def evaluate_all(trained: list[dict], out: Path) -> list[dict]:
     pid_cases, overlays["PID (GA-tuned)"] = fly_cases("PID (GA-tuned)", base.name, pid_preset(base))
     rows.append({"label": "PID (GA-tuned)", "episodes": None, "cases": pid_cases})
     for record in sorted(trained, key=lambda r: list(LEARNERS).index(r["label"])):
-        controller = RunDirectory(record["run_dir"]).load_controller("latest")
+        controller = RunDirectory(record["run_dir"]).load_controller(record["policy"])
         cases, overlays[record["label"]] = fly_cases(record["label"], record["task"], controller)
-        rows.append({"label": record["label"], "episodes": record["episodes"], "cases": cases})
+        rows.append(
+            {
+                "label": record["label"],
+                "episodes": record["episodes"],
+                "policy": record["policy"],
+                "best_episode": record["best_episode"],
+                "cases": cases,
+            }
+        )
     for k in range(len(CASES)):
         plot_comparison(base, overlays, k, out / f"case-{k}.png")
     return rows
@@ -172,10 +186,15 @@ def table(rows: list[dict]) -> str:
     header = "| controller | episodes | case | " + " | ".join(h for _, h in FIGURES) + " |"
     lines = [header, "|---" * (3 + len(FIGURES)) + "|"]
     for row in rows:
+        trained = row["episodes"] or ""
+        if row.get("best_episode") is not None:
+            trained = f"{trained} (best: {row['best_episode']})"
+        elif trained:
+            trained = f"{trained} (latest)"
         for case in CASES:
             figures = row["cases"][case]
             cells = " | ".join(_number(figures[k], figures["failed"]) for k, _ in FIGURES)
-            lines.append(f"| {row['label']} | {row['episodes'] or ''} | {case} | {cells} |")
+            lines.append(f"| {row['label']} | {trained} | {case} | {cells} |")
     winners = [r["label"] for r in rows[1:] if beats_pid(r, pid)]
     lines.append("")
     lines.append(
