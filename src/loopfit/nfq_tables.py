@@ -88,6 +88,13 @@ def _fmt_time(seconds: float) -> str:
     return f"{int(seconds // 60)} min {round(seconds % 60):02d} s"
 
 
+def _paper_time(value: Any) -> str:
+    """A published interaction time: seconds as "m min ss s", a phrase ("< 60 s") as given."""
+    if value is None:
+        return ""
+    return value if isinstance(value, str) else _fmt_time(value)
+
+
 def _paper_cell(value: Any, fmt: str = "{}") -> str:
     if value is None:
         return ""
@@ -116,7 +123,7 @@ def table(results: dict, paper: dict) -> str:
             lines.append(
                 f"| {label} | {source} | {_paper_cell(p.get('episodes'))} | "
                 f"{_paper_cell(p.get('cycles'))} | "
-                f"{'' if time_s is None else _fmt_time(time_s)} | {_paper_cell(p.get('cost'))} |"
+                f"{_paper_time(time_s)} | {_paper_cell(p.get('cost'))} |"
             )
         ours = results["ours"][key]
         if ours is None:

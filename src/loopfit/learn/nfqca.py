@@ -84,6 +84,13 @@ class NFQCAConfig:
         Default exploration strength of :meth:`NFQCA.exploring_controller`: the standard
         deviation of the Gaussian noise on the actor output as a fraction of the half-range
         (high - low) / 2 of the input bounds; 0 is greedy.
+    reinitialise
+        Draw fresh critic weights before every critic fit (NFQ's ``reinitialise``). With kept
+        weights full-batch Rprop (step sizes up to 50) grows the critic's weights iteration
+        after iteration (to ~1e5 after 100 iterations on ``cartpole-balance``), its sigmoid
+        units saturate and Q(o, a) turns into a staircase whose action gradient is zero almost
+        everywhere, so the actor stops improving. The actor is kept either way: it is the
+        policy being improved, and its fit starts from the current one.
     exploration_noise
         ``"gaussian"`` (noise on the policy output, as above) or ``"uniform"``: with probability
         ``exploration`` the input of a cycle is drawn uniformly from the bounds instead of the
@@ -105,6 +112,7 @@ class NFQCAConfig:
     saturation_limit: float = 0.99
     exploration: float = 0.1
     exploration_noise: str = "gaussian"
+    reinitialise: bool = False
 
     def __post_init__(self) -> None:
         for label in ("critic_hidden", "actor_hidden"):
@@ -455,6 +463,8 @@ class NFQCA(BatchLearner):
         mse = float("nan")
         for _ in range(n):
             patterns = self.pattern_set(transitions)
+            if self.config.reinitialise:
+                self.critic.reset_parameters(self.generator)
             self.critic.set_input_scaling(patterns.inputs.mean(0), patterns.inputs.std(0))
             mse = self.fitter.fit(self.critic, patterns.inputs, patterns.targets).final_mse
             self.last_actor_fit = self.fit_actor(observations)
