@@ -354,6 +354,30 @@ def test_iterate_refuses_no_data_and_snapshots_the_controller():
     np.testing.assert_array_equal(snapshot.act(obs), before)
 
 
+def test_reinitialise_fits_every_critic_from_fresh_weights_and_keeps_the_actor():
+    task = integrator_task()
+    data = _four_transitions()
+    settings = dict(critic_rprop=RpropConfig(epochs=50), actor_rprop=RpropConfig(epochs=5))
+    fresh = NFQCA(task, NFQCAConfig(reinitialise=True, **settings), seed=0)
+    kept = NFQCA(task, NFQCAConfig(**settings), seed=0)
+    draws = []
+    original = fresh.critic.reset_parameters
+
+    def counting_reset(generator):
+        draws.append(fresh.critic.theta.clone())
+        original(generator)
+
+    fresh.critic.reset_parameters = counting_reset
+    fresh.actor.reset_parameters = lambda generator: pytest.fail("the actor was re-drawn")
+    fresh.iterate(data, 3)
+    kept.iterate(data, 3)
+    assert len(draws) == 3  # one fresh draw before each of the three critic fits
+    # the first draw replaces the initial weights: both learners fit their first critic from
+    # initial weights, but only the kept one starts its later fits from the previous fit
+    assert not torch.equal(fresh.critic.theta, kept.critic.theta)
+    assert not torch.equal(draws[1], draws[2])  # each draw replaced a different fitted critic
+
+
 # -- learning --------------------------------------------------------------------------------
 def _test_cost(task: Task, controller: Controller) -> float:
     """Mean immediate costs per test episode plus the failure cost C- per failure."""
