@@ -5,13 +5,14 @@ Run with ``loopfit bench quadrotor-study [--episodes 40] [--workers 2]`` (then
 
 * each learner trains on its task with seed 0 for ``--episodes`` episodes of 500 cycles (5 s at
   100 Hz) from the training box z_err in [-2, 2] m, z_dot in [-2, 2] m/s:
-  DDPG (seed 001's settings, :class:`loopfit.learn.ddpg.DDPGConfig` defaults) on
+  DDPG (seed 001's settings, :class:`loopfit.learn.ddpg.DDPGConfig` defaults without the
+  critic's L2, which seed 001 dropped for the quadrotor) on
   ``quadrotor-altitude-r2`` (observation z_err, z_dot, z_ddot), ``-r3`` and ``-r4`` (the
   lookback observation with the previous pwm); NFQ (one Q output per action on a 20-20 tanh
-  trunk, three iterations per episode from fresh weights) and NFQCA (Gaussian exploration 0.1)
+  trunk, three iterations per episode from fresh weights) and NFQCA (fresh critic weights)
   on ``quadrotor-altitude`` (R1, the nine pwm levels for NFQ, pwm 0..255 for NFQCA), both at
   gamma 0.98 (the task's 0.99999 is the DDPG setting: a bootstrapped sigmoid output cannot
-  hold a 500-cycle undiscounted sum);
+  hold a 500-cycle undiscounted sum), collecting greedily (epsilon 0);
 * each run evaluates its greedy policy on the three cases after every episode and keeps the
   best (seed 001 reports "the best agent obtained"; a run with no successful policy, every
   case ending within 0.05 m, gives its latest); it flies seed 001's three evaluation cases,
@@ -71,7 +72,7 @@ LEARNERS: dict[str, tuple[str, dict]] = {
             "learner": "nfqca",
             "gamma": 0.98,
             "iterations_per_episode": 1,
-            "options": {"exploration": 0.1},
+            "options": {"reinitialise": True},
         },
     ),
 }
