@@ -57,3 +57,20 @@ def test_learn_with_another_learner_and_its_settings(tmp_path):
     assert result.exit_code == 0 and "NFVI (latest)" in result.output
     bad = runner.invoke(app, ["learn", "pole-balance", "--learner", "nfvi", "--set", "nope=1"])
     assert bad.exit_code == 2 and "unknown NFVIConfig option" in bad.output
+
+
+def test_learn_passes_the_discount_of_gamma_to_the_learner(tmp_path, monkeypatch):
+    import loopfit.experiment.run as run_module
+
+    seen = []
+    make = run_module.make_learner
+
+    def recording_make_learner(name, task, settings, seed=0):
+        seen.append(task.gamma)
+        return make(name, task, settings, seed=seed)
+
+    monkeypatch.setattr(run_module, "make_learner", recording_make_learner)
+    args = ["learn", "cartpole-regulator", "--episodes", "1", "--epochs", "2", "--no-plots"]
+    result = runner.invoke(app, [*args, "--gamma", "0.5", "--out", str(tmp_path / "r")])
+    assert result.exit_code == 0, result.output
+    assert seen == [0.5]

@@ -203,6 +203,8 @@ def learn(
 
     ``out`` must not hold an earlier run unless ``force`` (start afresh, deleting it) or
     ``resume`` (continue from its stored transitions and network; the config is read from it).
+    ``task`` is the configured task when the caller has built it already (the command line
+    does, to check the name); the config's ``gamma``, where set, replaces its discount.
     """
     run = RunDirectory(out)
     if force and resume:
@@ -222,7 +224,10 @@ def learn(
         config = LearnConfig.from_dict({**stored.to_dict(), "episodes": config.episodes})
     config.save(run.config)
 
-    task = task or config.make_task()
+    if task is None:
+        task = config.make_task()
+    elif config.gamma is not None:
+        task = dataclasses.replace(task, gamma=config.gamma)  # the config's gamma wins
     learner = make_learner(config.learner, task, config.learner_settings(), seed=config.seed)
     plant = task.plant
     store = TransitionStore(
