@@ -181,3 +181,8 @@ def test_a_continuous_learner_gets_the_prior_controller_unquantised(tmp_path):
         data.action[prior_rows], lqr.act(data.state[prior_rows]), rtol=1e-6, atol=1e-6
     )
     assert not np.isin(data.action[prior_rows, 0], task.actions[:, 0]).all()
+
+
+def test_nfqca_exploration_option_warns_that_the_loop_uses_epsilon():
+    with pytest.warns(UserWarning, match="explores with `epsilon`"):
+        LearnConfig(learner="nfqca", options={"exploration": 0.3})

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -121,6 +122,14 @@ class LearnConfig:
         if self.learner == "nfq" and self.options:
             raise ValueError("NFQ takes its settings from `nfq`, not `options`")
         object.__setattr__(self, "options", dict(self.options or {}))
+        if self.learner == "nfqca" and "exploration" in self.options:
+            warnings.warn(
+                "NFQCA's `exploration` option is only the default of exploring_controller(); "
+                "the learning loop explores with `epsilon` (--epsilon), "
+                f"here {self.epsilon!r}",
+                UserWarning,
+                stacklevel=3,
+            )
         self.learner_settings()  # unknown or invalid settings fail here, naming the valid ones
 
     def learner_settings(self) -> Any:
