@@ -1,0 +1,37 @@
+"""Seed 000's double cart-pole: NFQ (discrete voltages) or NFQCA, episodes until it balances.
+
+Run with ``loopfit bench nfq-double-cartpole [--trials 5] [--episodes 500] [--workers 2]
+[--config bench/configs/nfqca-double-cartpole.yaml --out bench/results/nfqca-double-cartpole]``
+(then ``--report-only``); the default setting is ``bench/configs/nfq-double-cartpole.yaml``.
+Protocol: the iterative-table protocol (:mod:`loopfit.nfq_tables`) on
+``double-cartpole-balance``: greedy 200-cycle training episodes from x in [-0.1, 0.1] m,
+theta_i in [-0.03, 0.03] rad at rest, learning after every episode, every policy tested on
+1000 starts from the same box for 3000 cycles (60 s, "balances forever"); successful when no
+start leaves x in [-0.3, 0.3] m, theta_i in [-0.25, 0.25] rad. The designed controller on the
+same test set is the discrete LQR of :data:`loopfit.control.baselines.LQR_SETUPS`.
+
+Seed 000 (SPECS.md sect. 3.3): NFQCA balances forever after 136 episodes (best after 248), the
+best NFQ with discrete actions after 364 episodes (at most 500).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from loopfit.nfq_tables import main
+
+PAPER = {  # seed 000, "Double cart pole: results" (SPECS.md 3.3)
+    "source": "seed 000 (NFQ 364, NFQCA 136)",
+    "first": {"episodes": "364 (NFQ) / 136 (NFQCA)"},
+    "best": {"episodes": "248 (NFQCA)"},
+}
+
+if __name__ == "__main__":
+    main(
+        "nfq-double-cartpole",
+        "double-cartpole-balance",
+        PAPER,
+        default_episodes=500,
+        default_trials=5,
+        default_config=Path(__file__).parent / "configs" / "nfq-double-cartpole.yaml",
+    )
