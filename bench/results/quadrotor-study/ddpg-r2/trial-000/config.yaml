@@ -1,5 +1,5 @@
 task: quadrotor-altitude-r2
-episodes: 40
+episodes: 100
 seed: 0
 iterations_per_episode: 1
 epsilon: 0.0

@@ -1,5 +1,5 @@
 task: quadrotor-altitude
-episodes: 40
+episodes: 100
 seed: 0
 iterations_per_episode: 3
 epsilon: 0.0

@@ -1,5 +1,5 @@
 task: quadrotor-altitude
-episodes: 40
+episodes: 100
 seed: 0
 iterations_per_episode: 1
 epsilon: 0.0
@@ -41,4 +41,4 @@ nfq:
   q_form: state_action
   double_q: false
 options:
-  exploration: 0.1
+  reinitialise: true
