@@ -118,7 +118,7 @@ def fly_cases(label: str, task_name: str, controller) -> tuple[dict, object]:
     from loopfit.tasks import make_task
 
     task = make_task(task_name)
-    (row,) = compare(task, {label: controller}, variable="z_err", target=0.0)
+    (row,) = compare(task, {label: controller})  # the per-case figures follow, once
     metrics = trajectory_metrics(task, row.trajectories, "z_err", 0.0)
     failed = row.trajectories.lengths < task.test_cycles
     cases = {

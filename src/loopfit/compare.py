@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from loopfit.control.base import Controller, DiscreteController, NearestAction
-from loopfit.control.baselines import LQR_SETUPS, lqr_design
+from loopfit.control.baselines import lqr_baseline
 from loopfit.control.linear import nfq2005_cartpole_controller
 from loopfit.control.presets import load_pid, pid_preset
 from loopfit.loop import Trajectories, run_episodes
@@ -34,18 +34,13 @@ SPECS_HELP = "lqr, linear, analytic, pid, pid:FILE.json, run:DIR[:best|latest]"
 
 def resolve_controller(task: Task, spec: str) -> tuple[str, Controller]:
     """A (label, controller) for a spec string (see the module doc)."""
-    u_min, u_max = task.actions.min(axis=0), task.actions.max(axis=0)
+    u_max = task.actions.max(axis=0)
     kind, _, arg = spec.partition(":")
     if kind == "lqr" and not arg:
-        if task.plant.name == "maglev":
-            from loopfit.control.baselines import baseline_controllers
-
-            return "LQR (set-point scheduled)", baseline_controllers(task)[
-                "LQR (set-point scheduled)"
-            ]
-        if task.plant.name not in LQR_SETUPS:
+        lqr = lqr_baseline(task)
+        if lqr is None:
             raise ValueError(f"no LQR setup for plant {task.plant.name!r} of task {task.name!r}")
-        return "LQR", lqr_design(task).controller(u_min, u_max)
+        return lqr
     if kind == "linear" and not arg:
         if task.plant.name != "cartpole":
             raise ValueError("the NFQ 2005 linear controller exists for the cart-pole only")

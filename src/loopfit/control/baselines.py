@@ -67,12 +67,29 @@ def lqr_design(task: Task) -> LQRDesign:
     )
 
 
+def lqr_baseline(task: Task) -> tuple[str, Controller] | None:
+    """The task's LQR (label, controller), saturated to its action range, or None.
+
+    The maglev's is :class:`MaglevScheduledLQR` (its set-point moves the operating point); the
+    other plants get :func:`lqr_design` with their :data:`LQR_SETUPS` entry.
+    """
+    u_min, u_max = task.actions.min(axis=0), task.actions.max(axis=0)
+    if task.plant.name == "maglev":
+        scheduled = MaglevScheduledLQR(
+            task.plant.params, task.plant.dt_s, u_min=float(u_min[0]), u_max=float(u_max[0])
+        )
+        return "LQR (set-point scheduled)", scheduled
+    if task.plant.name in LQR_SETUPS:
+        return "LQR", lqr_design(task).controller(u_min, u_max)
+    return None
+
+
 def baseline_controllers(task: Task) -> dict[str, Controller]:
     """Designed controllers for ``task``, saturated to the range of its action set.
 
     State-feedback designs are offered only to tasks that observe the plant state itself.
     """
-    u_min, u_max = task.actions.min(axis=0), task.actions.max(axis=0)
+    u_max = task.actions.max(axis=0)
     baselines: dict[str, Controller] = {}
     if task.observe is not None:
         # the designed controllers act on the plant state; a task that observes something
@@ -80,15 +97,12 @@ def baseline_controllers(task: Task) -> dict[str, Controller]:
         return {"PID (GA-tuned)": pid_preset(task)} if task.name in PID_GAINS else {}
     if task.plant.name == "cartpole":
         baselines["linear (NFQ 2005)"] = nfq2005_cartpole_controller(float(u_max[0]))
-    if task.plant.name in LQR_SETUPS:
-        baselines["LQR"] = lqr_design(task).controller(u_min, u_max)
+    lqr = lqr_baseline(task)
+    if lqr is not None:
+        baselines[lqr[0]] = lqr[1]
     if task.plant.name == "cstr" and task.goal is not None:
         x2_d = float(task.goal.centre()[task.plant.state_index("x2")])
         baselines["analytical nonlinear"] = CstrLinearisingController(task.plant.params, x2_d)
-    if task.plant.name == "maglev":
-        baselines["LQR (set-point scheduled)"] = MaglevScheduledLQR(
-            task.plant.params, task.plant.dt_s, u_min=float(u_min[0]), u_max=float(u_max[0])
-        )
     if task.name in PID_GAINS:
         baselines["PID (GA-tuned)"] = pid_preset(task)
     return baselines

@@ -136,9 +136,10 @@ class LearnConfig:
         """The settings dataclass of the configured learner (validated)."""
         return self.nfq if self.learner == "nfq" else learner_config(self.learner, self.options)
 
-    def make_task(self) -> Task:
-        """The configured task, with the discount factor overridden where ``gamma`` is set."""
-        task = make_task(self.task)
+    def make_task(self, task: Task | None = None) -> Task:
+        """The configured task (or ``task``, built by the caller), with the discount factor
+        overridden where ``gamma`` is set."""
+        task = make_task(self.task) if task is None else task
         return task if self.gamma is None else dataclasses.replace(task, gamma=self.gamma)
 
     def to_dict(self) -> dict[str, Any]:

@@ -224,10 +224,7 @@ def learn(
         config = LearnConfig.from_dict({**stored.to_dict(), "episodes": config.episodes})
     config.save(run.config)
 
-    if task is None:
-        task = config.make_task()
-    elif config.gamma is not None:
-        task = dataclasses.replace(task, gamma=config.gamma)  # the config's gamma wins
+    task = config.make_task(task)
     learner = make_learner(config.learner, task, config.learner_settings(), seed=config.seed)
     plant = task.plant
     store = TransitionStore(

@@ -374,11 +374,6 @@ class DDPG(OnlineLearner):
         self._map = BoundedMap(self.low, self.high)
         self.obs_dim = task.observation(task.test_start_states(1)).shape[1]
         self.action_dim = task.plant.input_dim
-        if len(self.low) != self.action_dim:
-            raise ValueError(
-                f"task {task.name!r}: input bounds have {len(self.low)} dims, "
-                f"the plant has {self.action_dim} inputs"
-            )
         activation = cfg.hidden_activation
         self.actor_spec = MLPSpec(
             inputs=self.obs_dim,

@@ -194,7 +194,7 @@ def action_bounds(task: Task) -> tuple[np.ndarray, np.ndarray]:
 
     ``task.input_bounds`` if the task has them, else the span of its discrete action set. The
     bounds must be finite with low < high in every dimension (the actor's tanh output is mapped
-    onto them).
+    onto them), one per plant input.
     """
     if task.input_bounds is not None:
         low = np.asarray(task.input_bounds.low, dtype=np.float64)
@@ -205,6 +205,11 @@ def action_bounds(task: Task) -> tuple[np.ndarray, np.ndarray]:
         raise ValueError(
             f"task {task.name!r}: NFQCA needs finite input bounds with low < high, "
             f"got low {low.tolist()}, high {high.tolist()}"
+        )
+    if len(low) != task.plant.input_dim:
+        raise ValueError(
+            f"task {task.name!r}: input bounds have {len(low)} dims, "
+            f"the plant has {task.plant.input_dim} inputs"
         )
     return low, high
 
@@ -338,11 +343,6 @@ class NFQCA(BatchLearner):
         self._map = BoundedMap(self.low, self.high)
         self.obs_dim = task.observation(task.test_start_states(1)).shape[1]
         self.action_dim = task.plant.input_dim
-        if len(self.low) != self.action_dim:
-            raise ValueError(
-                f"task {task.name!r}: input bounds have {len(self.low)} dims, "
-                f"the plant has {self.action_dim} inputs"
-            )
         common = dict(hidden_activation=cfg.hidden_activation, init_range=cfg.init_range)
         self.critic_spec = MLPSpec(
             inputs=self.obs_dim + self.action_dim,
