@@ -19,9 +19,24 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from loopfit.progress import track
+
 if TYPE_CHECKING:
     from loopfit.data.transitions import Transitions
     from loopfit.tasks.base import Task
+
+
+def find_bench_script(name: str) -> Path:
+    """``bench/<name>.py`` (dashes as underscores) under the working folder or the source tree."""
+    filename = name.replace("-", "_") + ".py"
+    here = Path(__file__).resolve()
+    for root in (Path.cwd(), *here.parents):
+        candidate = root / "bench" / filename
+        if candidate.exists():
+            return candidate
+    raise FileNotFoundError(
+        f"no benchmark {name!r}: bench/{filename} not found in {Path.cwd()} or the source tree"
+    )
 
 
 def init_worker() -> None:
@@ -61,7 +76,7 @@ def run_parallel(
     records = []
     if workers == 1:
         init_worker()
-        for key, args in jobs:
+        for key, args in track(jobs, "benchmark trials", standalone=True):
             records.append(guarded(function, key, *args))
             if on_result is not None:
                 on_result(records[-1])
@@ -70,7 +85,9 @@ def run_parallel(
         workers, mp_context=get_context("spawn"), initializer=init_worker
     ) as pool:
         futures = [pool.submit(guarded, function, key, *args) for key, args in jobs]
-        for future in as_completed(futures):
+        for future in track(
+            as_completed(futures), "benchmark trials", len(futures), standalone=True
+        ):
             records.append(future.result())
             if on_result is not None:
                 on_result(records[-1])

@@ -65,6 +65,7 @@ def evaluate(
         cycles,
         record_transitions=False,
         stop_on_failure=stop_on_failure,
+        progress="evaluation",
     )
     complete = not (stop_on_failure and rollout.stats.failed.any())
     return Evaluation.from_stats(task, rollout.stats, complete)

@@ -14,6 +14,7 @@ import numpy as np
 
 from loopfit.control.base import Controller, DiscreteController
 from loopfit.data.transitions import Transitions
+from loopfit.progress import track
 from loopfit.tasks.base import Task
 
 
@@ -93,6 +94,7 @@ def run_episodes(
     stop_on_failure: bool = False,
     rng: np.random.Generator | None = None,
     on_step: Callable[[Step], None] | None = None,
+    progress: str | None = None,
 ) -> Rollout:
     """Run ``len(starts)`` episodes of at most ``max_cycles`` cycles each, batched.
 
@@ -117,6 +119,9 @@ def run_episodes(
     on_step
         Called after every cycle with its :class:`Step` (how online learners learn while they
         act), before the next observation is taken.
+    progress
+        Label of a progress bar over the cycles, shown only inside an active
+        :func:`loopfit.progress.progress_display` (the command line's).
 
     Raises
     ------
@@ -159,7 +164,7 @@ def run_episodes(
     controller.reset(B)
     ids = np.arange(B)
     in_goal = task.is_goal(x)
-    for t in range(max_cycles):
+    for t in track(range(max_cycles), progress):
         if len(ids) == 0:
             break
         if task.exogenous is not None:

@@ -18,6 +18,7 @@ import numpy as np
 import torch
 
 from loopfit.learn.network import MLP, activate_
+from loopfit.progress import track
 
 
 @dataclass(frozen=True)
@@ -104,7 +105,7 @@ class RpropFitter:
         grads = net.layers(grad)
         with torch.no_grad():
             initial = _mean_squared_error(weights, activations, zt, yt, mt)
-            for _ in range(cfg.epochs):
+            for _ in track(range(cfg.epochs), "fitting (Rprop epochs)"):
                 squared_error_gradient(weights, activations, zt, yt, grads, mt)
                 if cfg.weight_decay:
                     grad.add_(param.data, alpha=cfg.weight_decay * len(x))
@@ -183,7 +184,7 @@ class AdamFitter:
         weights, grads = net.layers(param.data), net.layers(grad)
         with torch.no_grad():
             initial = _mean_squared_error(weights, activations, zt, yt, mt)
-            for _ in range(cfg.epochs):
+            for _ in track(range(cfg.epochs), "fitting (Adam epochs)"):
                 order = torch.randperm(zt.shape[1], generator=self.generator)
                 for start in range(0, len(order), cfg.batch_size):
                     batch = order[start : start + cfg.batch_size]

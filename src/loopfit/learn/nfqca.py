@@ -41,6 +41,7 @@ from loopfit.data.transitions import Transitions
 from loopfit.learn.base import BatchLearner, bootstrapped_targets, hint_patterns
 from loopfit.learn.fitting import RpropConfig, RpropFitter
 from loopfit.learn.network import MLP, Activation, MLPSpec
+from loopfit.progress import track
 from loopfit.tasks.base import Task
 
 
@@ -441,7 +442,7 @@ class NFQCA(BatchLearner):
 
         with torch.no_grad():
             initial = float(value_and_excess()[0])
-        for _ in range(cfg.epochs):
+        for _ in track(range(cfg.epochs), "fitting the actor (epochs)"):
             optimizer.zero_grad(set_to_none=False)
             loss, excess = value_and_excess()
             if penalty:
