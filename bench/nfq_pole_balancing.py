@@ -95,6 +95,23 @@ def table(results: dict) -> str:
     return "\n".join(lines)
 
 
+def published_comparison(results: dict) -> tuple[list[dict], str]:
+    """Per budget, the share of trials whose final policy succeeds beside the paper's."""
+    rows = []
+    for b in results["budgets"]:
+        row = results["rows"].get(str(b))
+        if row:
+            rows.append(
+                {
+                    "label": f"{b} episodes",
+                    "ours": 100.0 * row["final"] / row["trials"],
+                    "published": 2.0 * PAPER[b],
+                    "lower_is_better": False,
+                }
+            )
+    return rows, "successful trials [%]"
+
+
 def summarise(records: list[dict], budgets: tuple[int, ...], repetitions: int) -> dict:
     rows = {}
     for b in budgets:

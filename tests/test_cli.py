@@ -28,13 +28,24 @@ def test_learn_then_eval_writes_plots_and_a_table(tmp_path):
     args = ["learn", "cartpole-regulator", "--episodes", "2", "--epochs", "10", "--out", str(out)]
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
-    assert (out / "plots" / "learning_curve.png").stat().st_size > 10_000
-    assert (out / "plots" / "test_trajectories.png").stat().st_size > 10_000
+    assert (out / "report.html").stat().st_size > 100_000
+    assert (out / "plots" / "learning_curve_episode.png").stat().st_size > 10_000
+    assert (out / "plots" / "test_start0.png").stat().st_size > 10_000
     again = runner.invoke(app, args)
     assert again.exit_code == 2 and "--force" in again.output
     result = runner.invoke(app, ["eval", str(out), "--which", "latest"])
     assert result.exit_code == 0, result.output
     assert "LQR" in result.output and "linear (NFQ 2005)" in result.output
+
+
+def test_learn_without_report_writes_the_two_plots(tmp_path):
+    out = tmp_path / "run"
+    args = ["learn", "pole-balance", "--episodes", "1", "--epochs", "5", "--no-report"]
+    result = runner.invoke(app, [*args, "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert not (out / "report.html").exists()
+    assert (out / "plots" / "learning_curve.png").exists()
+    assert (out / "plots" / "test_trajectories.png").exists()
 
 
 def test_unknown_benchmark_is_a_clear_error():

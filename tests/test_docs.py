@@ -18,3 +18,15 @@ def test_docs_plants_md_is_generated_from_the_current_registry_and_pages():
         if line.startswith("!["):
             image = line[line.index("(") + 1 : line.index(")")]
             assert (ROOT / "docs" / image).exists(), f"missing picture {image}"
+
+
+def test_every_picture_docs_reports_md_shows_exists():
+    text = (ROOT / "docs/reports.md").read_text()
+    images = [
+        line[line.index("(") + 1 : line.index(")")]
+        for line in text.splitlines()
+        if "](figures/" in line and line.startswith("![")
+    ]
+    assert len(images) >= 6
+    for image in images:
+        assert (ROOT / "docs" / image).exists(), f"missing picture {image}"

@@ -10,7 +10,6 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
@@ -91,6 +90,13 @@ def learn_command(
     qmin: Annotated[bool, typer.Option(help="use the Qmin heuristic")] = False,
     reinit: Annotated[bool, typer.Option(help="re-initialise weights every iteration")] = False,
     plots: Annotated[bool, typer.Option(help="write plots at the end")] = True,
+    report: Annotated[
+        bool, typer.Option(help="write report.html with all plots at the end (needs --plots)")
+    ] = True,
+    tensorboard: Annotated[
+        Path | None,
+        typer.Option(help="also log the per-episode metrics for TensorBoard into this folder"),
+    ] = None,
     data: Annotated[
         Path | None,
         typer.Option(help="learn offline from stored transitions (a .parquet or a run folder)"),
@@ -172,46 +178,88 @@ def learn_command(
         except (FileExistsError, FileNotFoundError, FloatingPointError, ValueError) as e:
             _fail(str(e))
         _print_summary(summary)
-        if plots:
+        if report and plots:
+            console.print(f"report: {_write_report(out)}")
+        elif plots:
             console.print("plots: " + str(_trajectory_plot(out)))
         console.print(f"run directory: {out}")
         return
-    columns = (
-        TextColumn("[bold]episode"),
-        MofNCompleteColumn(),
-        BarColumn(),
-        TextColumn("cost {task.fields[cost]:.2f}"),
-        TextColumn("successes {task.fields[successes]}"),
-        TextColumn("first {task.fields[first]}"),
-        TextColumn("best {task.fields[best]}"),
-        TimeElapsedColumn(),
-    )
-    successes = 0
-    with Progress(*columns, console=console, transient=False) as progress:
-        bar = progress.add_task("learn", total=episodes, cost=0.0, successes=0, first="-", best="-")
+    from loopfit.progress import default_columns, progress_display
 
-        def report(r) -> None:
+    successes = 0
+    with progress_display(*default_columns("cost", "successes", "first", "best")) as progress:
+        bar = None
+        if progress is not None:
+            bar = progress.add_task(
+                "episode", total=episodes, cost="-", successes="0", first="-", best="-"
+            )
+
+        def on_episode(r) -> None:
             nonlocal successes
             successes += bool(r.evaluation and r.evaluation.success)
+            if progress is None or bar is None:
+                return
             s = r.summary
             progress.update(
                 bar,
                 completed=r.episode,
-                cost=r.episode_cost,
-                successes=successes,
-                first=s.first_success.episode if s.first_success else "-",
+                cost=f"{r.episode_cost:.2f}",
+                successes=str(successes),
+                first=str(s.first_success.episode) if s.first_success else "-",
                 best=f"{s.best.cost:.1f}@{s.best.episode}" if s.best else "-",
             )
 
         try:
-            summary = learn(config, out, force=force, resume=resume, callback=report, task=task_obj)
+            summary = learn(
+                config,
+                out,
+                force=force,
+                resume=resume,
+                callback=on_episode,
+                task=task_obj,
+                tensorboard=tensorboard,
+            )
         except (FileExistsError, FileNotFoundError, FloatingPointError, ValueError) as e:
             _fail(str(e))
+        except ImportError as e:
+            _fail(f"{e}; install the extra with: pip install 'loopfit[tensorboard]'")
     _print_summary(summary)
-    if plots:
+    if report and plots:
+        console.print(f"report: {_write_report(out)}")
+    elif plots:
         paths = write_plots(out)
         console.print("plots: " + ", ".join(str(p) for p in paths))
     console.print(f"run directory: {out}")
+
+
+def _write_report(path: Path) -> Path:
+    from loopfit.report.reports import write_report
+
+    try:
+        return write_report(path)
+    except (FileNotFoundError, ValueError) as e:
+        _fail(str(e))
+    raise AssertionError  # unreachable
+
+
+@app.command("report")
+def report_command(
+    path: Annotated[
+        Path, typer.Argument(help="a run directory, a compare folder or a benchmark's results")
+    ],
+    out: Annotated[
+        Path | None, typer.Option(help="where to write (default: PATH/report.html)")
+    ] = None,
+) -> None:
+    """Write report.html for a run, a comparison or a benchmark: one self-contained page."""
+    from loopfit.report.reports import write_report
+
+    _single_thread()
+    try:
+        page = write_report(path, out)
+    except (FileNotFoundError, ValueError) as e:
+        _fail(str(e))
+    console.print(f"report: {page}")
 
 
 def write_plots(run_dir: Path) -> list[Path]:
@@ -330,6 +378,7 @@ def compare_command(
     out: Annotated[Path, typer.Option(help="folder for comparison.json and plots")] = Path(
         "runs/compare"
     ),
+    report: Annotated[bool, typer.Option(help="write report.html into --out")] = True,
 ) -> None:
     """Run controllers on a task's test set side by side: statistics table and overlay plots."""
     import json
@@ -396,16 +445,17 @@ def compare_command(
         for k in range(min(plots, len(test_starts)))
     ]
     console.print(f"written: {out / 'comparison.json'}" + "".join(f", {p}" for p in paths))
+    if report:
+        console.print(f"report: {_write_report(out)}")
 
 
 def _find_bench_script(name: str) -> Path:
-    filename = name.replace("-", "_") + ".py"
-    here = Path(__file__).resolve()
-    for root in (Path.cwd(), *here.parents):
-        candidate = root / "bench" / filename
-        if candidate.exists():
-            return candidate
-    _fail(f"no benchmark {name!r}: bench/{filename} not found in {Path.cwd()} or the source tree")
+    from loopfit.benchmarking import find_bench_script
+
+    try:
+        return find_bench_script(name)
+    except FileNotFoundError as e:
+        _fail(str(e))
     raise AssertionError  # unreachable
 
 

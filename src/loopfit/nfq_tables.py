@@ -156,6 +156,40 @@ def table(results: dict, paper: dict) -> str:
     return "\n".join(lines)
 
 
+def _leading_number(value: Any) -> float | None:
+    """The first number of a published cell ("90 (good)", "70.95 / 10 / 243", 46), if any."""
+    import re
+
+    if isinstance(value, int | float):
+        return float(value)
+    match = re.search(r"[-+]?\d+(?:\.\d+)?", str(value)) if value is not None else None
+    return float(match.group()) if match else None
+
+
+def published_comparison(results: dict) -> tuple[list[dict], str]:
+    """Episodes to the first successful policy, per trial, beside the published figure.
+
+    The rows of :func:`loopfit.report.plots.plot_benchmark_vs_published` and its y label;
+    trials without a successful policy are left out (the table counts them).
+    """
+    firsts = [
+        t["summary"]["first_success"]["episode"]
+        for t in results.get("per_trial", [])
+        if t.get("summary", {}).get("first_success")
+    ]
+    paper = results.get("paper", {}).get("first") or {}
+    if not firsts:
+        return [], ""
+    label = f"first successful policy ({len(firsts)} of {len(results['per_trial'])} trials)"
+    row = {
+        "label": label,
+        "ours": firsts,
+        "published": _leading_number(paper.get("episodes")),
+        "lower_is_better": True,
+    }
+    return [row], "training episodes"
+
+
 def _report(outcome: dict) -> None:
     if "error" in outcome:
         print(f"trial {outcome['key']}: FAILED {outcome['error']}", flush=True)

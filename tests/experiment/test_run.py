@@ -116,9 +116,8 @@ def test_offline_learning_from_stored_transitions(tmp_path):
     assert len(read_transitions(out / "transitions.parquet")) == len(data)
     rows = (out / "metrics.csv").read_text().splitlines()
     assert rows[0].startswith("iteration,") and len(rows) == 4
-    assert (out / "network.safetensors").exists() and (
-        out / "plots" / "test_trajectories.png"
-    ).exists()
+    assert (out / "network.safetensors").exists() and (out / "report.html").exists()
+    assert (out / "plots" / "test_start0.png").exists()
     missing = CliRunner().invoke(
         app,
         [

@@ -188,5 +188,6 @@ def test_cli_learns_with_reinforce(tmp_path):
     config = LearnConfig.load(out / "config.yaml")
     assert config.learner == "reinforce" and config.learner_settings().normalise_returns is False
     assert len((out / "metrics.csv").read_text().splitlines()) == 4
-    assert (out / "plots" / "learning_curve.png").exists()
+    assert (out / "report.html").exists()
+    assert (out / "plots" / "learning_curve_episode.png").exists()
     assert isinstance(RunDirectory(out).load_controller("latest"), SoftmaxPolicy)

@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import json
@@ -198,6 +199,7 @@ def learn(
     resume: bool = False,
     callback: Callable[[EpisodeReport], None] | None = None,
     task: Task | None = None,
+    tensorboard: str | Path | None = None,
 ) -> LearnSummary:
     """Learn a controller with iterative collection, writing ``out`` as it goes.
 
@@ -205,6 +207,8 @@ def learn(
     ``resume`` (continue from its stored transitions and network; the config is read from it).
     ``task`` is the configured task when the caller has built it already (the command line
     does, to check the name); the config's ``gamma``, where set, replaces its discount.
+    ``tensorboard`` is a folder for TensorBoard scalars of every metrics row (the optional
+    ``tensorboard`` extra; :class:`loopfit.experiment.tensorboard.TensorBoardLog`).
     """
     run = RunDirectory(out)
     if force and resume:
@@ -252,7 +256,15 @@ def learn(
     test_starts = task.test_start_states()
     started = time.perf_counter() - summary.wall_s
 
-    with open(run.metrics, "w" if new_metrics else "a", newline="") as metrics_file:
+    board = None
+    if tensorboard is not None:
+        from loopfit.experiment.tensorboard import TensorBoardLog
+
+        board = TensorBoardLog(tensorboard)
+    with (
+        open(run.metrics, "w" if new_metrics else "a", newline="") as metrics_file,
+        contextlib.closing(board) if board is not None else contextlib.nullcontext(),
+    ):
         writer = csv.DictWriter(metrics_file, fieldnames=METRICS_COLUMNS)
         if new_metrics:
             writer.writeheader()
@@ -280,17 +292,18 @@ def learn(
             stats = _join_stats([r.stats for r in rollouts])
             for i in range(n_round):
                 last = i == n_round - 1
-                writer.writerow(
-                    _metrics_row(
-                        summary,
-                        stats,
-                        i,
-                        episode - n_round + i + 1,
-                        mse if last else float("nan"),
-                        evaluation if last else None,
-                        plant.dt_s,
-                    )
+                row = _metrics_row(
+                    summary,
+                    stats,
+                    i,
+                    episode - n_round + i + 1,
+                    mse if last else float("nan"),
+                    evaluation if last else None,
+                    plant.dt_s,
                 )
+                writer.writerow(row)
+                if board is not None:
+                    board.write(row)
             metrics_file.flush()
             _atomic_write_text(run.summary, json.dumps(summary.to_dict(), indent=2))
             if callback is not None:
@@ -361,6 +374,7 @@ def _collect_round(
                 first_episode_id=episodes[0],
                 rng=rng,
                 on_step=on_step,
+                progress=f"collection ({kind})",
             )
         )
     return rollouts

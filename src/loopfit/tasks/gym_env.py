@@ -13,6 +13,13 @@ Observations are what the task lets the controller see (``Task.observation``, wi
 as float64. Actions are indices into the task's discrete action set (``Discrete(K)``), or with
 ``continuous=True`` plant inputs in ``Task.input_bounds`` (clipped).
 
+Rendering: ``render_mode="rgb_array"`` makes ``render()`` return a picture of the plant, an
+(H, W, 3) uint8 array drawn by :func:`loopfit.report.animation.render_frame`, for the tasks
+whose plant has one (cart-pole, double cart-pole, pole, pendulum, mountain car, quadrotor);
+``metadata["render_fps"]`` is the task's real-time rate 1 / dt. The vector environment's
+``render()`` returns a tuple of one frame per sub-environment (Gymnasium 1.x). The drawing
+module is imported only when rendering is asked for.
+
 Each task is registered as ``loopfit/<Name>-v0`` with ``<Name>`` the task name in CamelCase
 (``cartpole-regulator`` -> ``loopfit/CartpoleRegulator-v0``), with a vector entry point, so
 ``gymnasium.make("loopfit/CartpoleRegulator-v0")`` and
@@ -60,13 +67,57 @@ def _spaces(task: Task, continuous: bool) -> tuple[spaces.Box, spaces.Space[Any]
     return observation_space, action_space
 
 
+RENDER_MODES = ("rgb_array",)
+
+
+def _render_fps(task: Task) -> float:
+    """Real-time frame rate of a task's frames [1/s]: one frame per control cycle."""
+    fps = 1.0 / task.plant.dt_s
+    return round(fps) if abs(fps - round(fps)) < 1e-6 else fps
+
+
+def _check_render_mode(task: Task, render_mode: str | None) -> None:
+    """Raise ValueError unless ``render_mode`` is None or a mode this task can render."""
+    if render_mode is None:
+        return
+    if render_mode not in RENDER_MODES:
+        raise ValueError(
+            f"render_mode {render_mode!r} is not supported; valid: {list(RENDER_MODES)}"
+        )
+    from loopfit.report.animation import PLANTS_WITH_PICTURE, has_picture
+
+    if not has_picture(task):
+        raise ValueError(
+            f"render_mode {render_mode!r} is not supported for task {task.name!r}: its plant "
+            f"{task.plant.name!r} has no picture (plants with one: "
+            f"{', '.join(PLANTS_WITH_PICTURE)}); valid: none"
+        )
+
+
+def _frame(task: Task, batch: _Batch, row: int) -> np.ndarray:
+    from loopfit.report.animation import render_frame
+
+    u = batch.u[row]
+    return render_frame(
+        task,
+        batch.x[row],
+        None if np.isnan(u).any() else u,
+        time_s=float(batch.t[row]) * task.plant.dt_s,
+    )
+
+
 class _Batch:
     """The state of B episodes of one task, stepped together (shared by both env classes)."""
 
     def __init__(self, task: Task, continuous: bool, max_episode_steps: int) -> None:
         self.task, self.continuous, self.max_steps = task, continuous, max_episode_steps
-        self.x = np.zeros((0, task.plant.state_dim))
-        self.t = np.zeros(0, np.int64)
+        self.allocate(0)
+
+    def allocate(self, n: int) -> None:
+        """Room for ``n`` episodes (states, cycle counters, last inputs; NaN: none yet)."""
+        self.x = np.zeros((n, self.task.plant.state_dim))
+        self.t = np.zeros(n, np.int64)
+        self.u = np.full((n, self.task.plant.input_dim), np.nan)
 
     def inputs(self, actions: Any) -> np.ndarray:
         task = self.task
@@ -95,7 +146,7 @@ class _Batch:
         x = np.array(starts, dtype=np.float64).reshape(len(rows), self.task.plant.state_dim)
         if self.task.exogenous is not None:
             x = self.task.exogenous(x, 0, rng)
-        self.x[rows], self.t[rows] = x, 0
+        self.x[rows], self.t[rows], self.u[rows] = x, 0, np.nan
 
     def apply_exogenous(self, x: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Exogenous updates at each row's own cycle index (rows of a vector env differ)."""
@@ -114,6 +165,7 @@ class _Batch:
         x_next = task.plant.step(self.x, applied)
         outcome = task.outcome(self.x, u, x_next)
         self.t += 1
+        self.u = np.array(u, dtype=np.float64)
         truncated = ~outcome.terminal & (self.t >= self.max_steps)
         reward = -(outcome.cost + np.where(outcome.failure, task.failure_cost, 0.0))
         self.x = self.apply_exogenous(x_next, rng)
@@ -124,9 +176,11 @@ class TaskEnv(gymnasium.Env[np.ndarray, Any]):
     """One episode of a loopfit task at a time, as a Gymnasium environment (see module doc).
 
     ``reset(options={"state": x0})`` starts from a given plant state instead of a drawn one.
+    ``render_mode="rgb_array"`` (tasks whose plant has a picture): ``render()`` returns the
+    current state as an (H, W, 3) uint8 image; ``metadata["render_fps"]`` is set per task.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": list(RENDER_MODES), "render_fps": None}
 
     def __init__(
         self,
@@ -136,11 +190,8 @@ class TaskEnv(gymnasium.Env[np.ndarray, Any]):
         render_mode: str | None = None,
     ) -> None:
         self.task = _resolve(task)
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode {render_mode!r} is not supported; valid: "
-                f"{self.metadata['render_modes'] or 'none'}"
-            )
+        _check_render_mode(self.task, render_mode)
+        self.metadata = {**type(self).metadata, "render_fps": _render_fps(self.task)}
         self.render_mode = render_mode
         self.observation_space, self.action_space = _spaces(self.task, continuous)
         self._batch = _Batch(self.task, continuous, max_episode_steps or self.task.train_cycles)
@@ -154,8 +205,7 @@ class TaskEnv(gymnasium.Env[np.ndarray, Any]):
             start = np.asarray(options["state"], dtype=np.float64)[None, :]
         else:
             start = self.task.sample_train_starts(self.np_random, 1)
-        self._batch.x = np.zeros((1, self.task.plant.state_dim))
-        self._batch.t = np.zeros(1, np.int64)
+        self._batch.allocate(1)
         self._batch.start(np.array([0]), start, self.np_random)
         return self._batch.observe(self.np_random)[0], {"state": self._batch.x[0].copy()}
 
@@ -172,6 +222,17 @@ class TaskEnv(gymnasium.Env[np.ndarray, Any]):
         obs = self._batch.observe(self.np_random)[0]
         return obs, float(reward[0]), bool(terminated[0]), bool(truncated[0]), info
 
+    def render(self) -> np.ndarray | None:
+        """The current state as an RGB image (H, W, 3) under ``render_mode="rgb_array"``.
+
+        Shows the time since the reset and the last input; ``None`` without a render mode.
+        """
+        if self.render_mode is None:
+            return None
+        if len(self._batch.x) == 0:
+            raise RuntimeError("call reset() before render()")
+        return _frame(self.task, self._batch, 0)
+
 
 class TaskVectorEnv(VectorEnv[np.ndarray, Any, np.ndarray]):
     """``num_envs`` episodes of a task stepped as one batch through the plant (no env copies).
@@ -181,7 +242,8 @@ class TaskVectorEnv(VectorEnv[np.ndarray, Any, np.ndarray]):
     """
 
     metadata: ClassVar[dict[str, Any]] = {
-        "render_modes": [],
+        "render_modes": list(RENDER_MODES),
+        "render_fps": None,
         "autoreset_mode": AutoresetMode.NEXT_STEP,
     }
 
@@ -196,6 +258,8 @@ class TaskVectorEnv(VectorEnv[np.ndarray, Any, np.ndarray]):
         if not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         self.task = _resolve(task)
+        _check_render_mode(self.task, render_mode)
+        self.metadata = {**type(self).metadata, "render_fps": _render_fps(self.task)}
         self.num_envs = num_envs
         self.render_mode = render_mode
         self.single_observation_space, self.single_action_space = _spaces(self.task, continuous)
@@ -213,8 +277,7 @@ class TaskVectorEnv(VectorEnv[np.ndarray, Any, np.ndarray]):
             seed = seed[0]
         super().reset(seed=seed)
         n = self.num_envs
-        self._batch.x = np.zeros((n, self.task.plant.state_dim))
-        self._batch.t = np.zeros(n, np.int64)
+        self._batch.allocate(n)
         self._batch.start(
             np.arange(n), self.task.sample_train_starts(self.np_random, n), self.np_random
         )
@@ -237,6 +300,18 @@ class TaskVectorEnv(VectorEnv[np.ndarray, Any, np.ndarray]):
         self._needs_reset = terminated | truncated
         info = {"cost": outcome.cost, "failure": outcome.failure & ~restart, "goal": outcome.goal}
         return self._batch.observe(self.np_random), reward, terminated, truncated, info
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """One RGB image (H, W, 3) per sub-environment under ``render_mode="rgb_array"``.
+
+        A sub-environment whose episode just ended shows its last state until the next step
+        resets it. ``None`` without a render mode.
+        """
+        if self.render_mode is None:
+            return None
+        if len(self._batch.x) == 0:
+            raise RuntimeError("call reset() before render()")
+        return tuple(_frame(self.task, self._batch, i) for i in range(self.num_envs))
 
 
 def make_env(task: str, **kwargs: Any) -> TaskEnv:

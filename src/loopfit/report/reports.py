@@ -1,0 +1,426 @@
+"""``report.html`` for a run directory, a comparison folder or a benchmark's results.
+
+:func:`write_report` picks the kind from what the folder holds: ``config.yaml`` (a learning
+run, :func:`write_run_report`), ``comparison.json`` (``loopfit compare``,
+:func:`write_comparison_report`) or ``results.json`` / a ``*.json`` with a ``"benchmark"``
+key (``loopfit bench``, :func:`write_benchmark_report`). Each page is self-contained (see
+:mod:`loopfit.report.html`); its pictures are also kept as PNG and SVG under ``plots/``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from loopfit.report.html import Page, markdown_table
+
+MAP_VARIABLES: dict[str, tuple[str, str]] = {
+    "cartpole": ("theta", "theta_dot"),
+    "double_cartpole": ("theta1", "theta1_dot"),
+    "pole": ("theta", "theta_dot"),
+    "pendulum": ("theta", "theta_dot"),
+    "mountain_car": ("p", "v"),
+    "maglev": ("e", "d_dot"),
+    "dc_motor": ("E", "w"),
+    "quadrotor": ("z_err", "z_dot"),
+    "quadrotor+history": ("z_err", "z_dot"),
+    "cstr": ("x1", "x2"),
+    "mobile-robot": ("e", "v"),
+}
+"""The two state variables of a plant's value map (seed 002 fig. 7 plots the dribbling
+task's value over two variables); other plants use their first two state variables."""
+
+REPORT_STARTS = 100
+"""Test starts the report's statistics table and trajectories run (the first of the test set):
+a report should take seconds; the run's own evaluation on the full test set is beside it."""
+
+
+def write_report(path: str | Path, out: str | Path | None = None) -> Path:
+    """Write the report of whatever ``path`` holds; returns the page's path."""
+    path = Path(path)
+    if path.is_file() and path.suffix == ".json":
+        return write_benchmark_report(path, out)
+    if not path.is_dir():
+        raise FileNotFoundError(f"{path} is neither a folder nor a benchmark results .json file")
+    if (path / "config.yaml").exists():
+        return write_run_report(path, out)
+    if (path / "comparison.json").exists():
+        return write_comparison_report(path, out)
+    if (path / "results.json").exists():
+        return write_benchmark_report(path / "results.json", out)
+    raise FileNotFoundError(
+        f"{path} holds no run (config.yaml), comparison (comparison.json) or benchmark "
+        "results (results.json)"
+    )
+
+
+def map_variables(task: Any) -> tuple[str, str] | None:
+    """The value-map variables of ``task``'s plant, or ``None`` for a one-state plant."""
+    names = task.plant.state_names
+    chosen = MAP_VARIABLES.get(task.plant.name)
+    if chosen is not None and all(v in names for v in chosen):
+        return chosen
+    return (names[0], names[1]) if len(names) >= 2 else None
+
+
+def _stamp() -> str:
+    return time.strftime("%Y-%m-%d %H:%M")
+
+
+def write_run_report(
+    run_dir: str | Path, out: str | Path | None = None, *, starts: int = REPORT_STARTS
+) -> Path:
+    """The report of a learning run: configuration, statistics beside the baselines, the
+    learning curve, test trajectories, the value map, the data and an animation."""
+    from loopfit.compare import compare
+    from loopfit.control.baselines import baseline_controllers
+    from loopfit.data.store import read_transitions
+    from loopfit.experiment import LearnConfig, RunDirectory
+    from loopfit.report.animation import animate_trajectory, has_picture
+    from loopfit.report.plots import (
+        plot_comparison,
+        plot_learning_curves,
+        plot_transitions,
+        plot_value_map,
+    )
+
+    run = RunDirectory(run_dir)
+    if not run.config.exists():
+        raise FileNotFoundError(f"{run.path} is not a run directory (no config.yaml)")
+    config = LearnConfig.load(run.config)
+    task = config.make_task()
+    plots = run.plots
+    plots.mkdir(parents=True, exist_ok=True)
+    learner = config.learner.upper()
+    page = Page(
+        f"{task.name}: {learner}, seed {config.seed}",
+        f"run directory {run.path} - report written {_stamp()}",
+    )
+    page.paragraph(task.description)
+
+    page.heading("Result of the run")
+    if run.summary.exists():
+        summary = run.load_summary()
+        page.paragraph(
+            f"{summary.episodes} episodes, {summary.cycles_total} cycles "
+            f"({summary.cycles_total * task.plant.dt_s:.1f} s of interaction), "
+            f"{summary.wall_s:.0f} s of wall time; policies judged on the full test set of "
+            f"{len(task.test_start_states())} starts x {task.test_cycles} cycles."
+        )
+        rows = []
+        for label, rec in (("first successful", summary.first_success), ("best", summary.best)):
+            if rec is None:
+                rows.append((label, "none", "", "", ""))
+            else:
+                rows.append(
+                    (
+                        label,
+                        rec.episode,
+                        rec.cycles,
+                        f"{rec.interaction_time_s:.1f} s",
+                        f"{rec.cost:.2f}",
+                    )
+                )
+        page.table(("policy", "episode", "cycles", "interaction time", "cost"), rows)
+    else:
+        page.note("summary.json is missing: the run has not finished an episode yet.")
+
+    page.heading("Test statistics beside the designed controllers")
+    try:
+        which = "best" if run.best_network.exists() else "latest"
+        controllers = {f"{learner} ({which})": run.load_controller(which)}
+    except FileNotFoundError as e:
+        controllers = {}
+        page.note(str(e))
+    controllers.update(baseline_controllers(task))
+    test_starts = task.test_start_states()[:starts]
+    cycles = min(task.test_cycles, 1000)
+    comparison = compare(task, controllers, test_starts, cycles) if controllers else []
+    if comparison:
+        page.paragraph(
+            f"The first {len(test_starts)} test starts, {cycles} cycles each "
+            f"({cycles * task.plant.dt_s:.1f} s)."
+        )
+        page.table(
+            ("controller", "failure rate", "ended in goal", "cycles outside goal", "mean cost"),
+            [
+                (
+                    r.label,
+                    f"{r.statistics.failure_rate:.3f}",
+                    f"{r.statistics.ended_in_goal:.3f}",
+                    f"{r.statistics.mean_cycles_outside_goal:.1f}",
+                    f"{r.statistics.mean_cost:.3f}",
+                )
+                for r in comparison
+            ],
+        )
+
+    page.heading("Learning curve")
+    if run.metrics.exists():
+        for x, label in (("episode", "episodes"), ("interaction_time_s", "interaction time")):
+            picture = plot_learning_curves(
+                [run.path], plots / f"learning_curve_{x}", x=x, title=f"{task.name}: {learner}"
+            )
+            page.image(picture, f"Learning curve against {label}.")
+    else:
+        page.note("metrics.csv is missing: no learning curve.")
+
+    if comparison:
+        page.heading("Test trajectories")
+        trajectories = {r.label: r.trajectories for r in comparison}
+        for k in range(min(2, len(test_starts))):
+            picture = plot_comparison(task, trajectories, k, plots / f"test_start{k}.png")
+            page.image(picture, f"Test start {k}: every controller from the same state.")
+
+    variables = map_variables(task)
+    data = read_transitions(run.transitions) if run.transitions.exists() else None
+    page.heading("Value function and policy")
+    learner_object = _stored_learner(run)
+    if learner_object is None:
+        page.note("No learned networks yet.")
+    elif variables is None:
+        page.note(f"The plant {task.plant.name} has one state variable: no map over two.")
+    else:
+        bounds = _map_bounds(task, variables, data, comparison)
+        picture = plot_value_map(
+            task,
+            learner_object,
+            plots / "value_map",
+            *variables,
+            bounds=bounds,
+            title=f"{task.name}: {learner} over {variables[0]}, {variables[1]}",
+        )
+        page.image(
+            picture,
+            "Learned value and greedy policy of the best policy; the other state variables "
+            "at the goal's centre.",
+        )
+
+    page.heading("The data")
+    if data is not None and variables is not None:
+        picture = plot_transitions(
+            data, task, plots / "transitions", *variables, title=f"{task.name}: stored data"
+        )
+        page.image(picture, f"Where the {len(data)} stored transitions lie.")
+    else:
+        page.note("No stored transitions (or a one-state plant).")
+
+    page.heading("Animation")
+    if comparison and has_picture(task):
+        traj = comparison[0].trajectories
+        steps = int(traj.lengths[0])
+        gif = animate_trajectory(
+            task,
+            traj.states[0, : steps + 1],
+            plots / "animation.gif",
+            actions=traj.actions[0, :steps],
+            dt_s=traj.dt_s,
+        )
+        page.image(gif, f"{comparison[0].label} from test start 0.")
+    else:
+        page.note(f"No animation: the plant {task.plant.name} has no picture, or no policy.")
+
+    page.heading("Configuration")
+    page.pre(run.config.read_text())
+    if run.summary.exists():
+        page.heading("Environment")
+        env = json.loads(run.summary.read_text()).get("environment", {})
+        page.table(("package / machine", "version"), sorted(env.items()))
+    return page.write(out or run.path / "report.html")
+
+
+def write_comparison_report(folder: str | Path, out: str | Path | None = None) -> Path:
+    """The report of a ``loopfit compare`` folder: its table and overlay plots."""
+    folder = Path(folder)
+    record = json.loads((folder / "comparison.json").read_text())
+    page = Page(
+        f"{record['task']}: controllers side by side",
+        f"{folder} - report written {_stamp()}",
+    )
+    page.heading("Statistics")
+    page.paragraph(f"{record['starts']} test starts.")
+    rows = record["controllers"]
+    columns = sorted({k for figures in rows.values() for k in figures})
+    page.table(
+        ("controller", *columns),
+        [(label, *(_cell(figures.get(c)) for c in columns)) for label, figures in rows.items()],
+    )
+    pictures = sorted(folder.glob("compare_start*.png"))
+    if pictures:
+        page.heading("Trajectories")
+        for picture in pictures:
+            page.image(picture, picture.stem.replace("compare_start", "test start "))
+    else:
+        page.note("No overlay plots in the folder (loopfit compare --plots 0).")
+    return page.write(out or folder / "report.html")
+
+
+def write_benchmark_report(results: str | Path, out: str | Path | None = None) -> Path:
+    """The report of a benchmark's stored results: settings, its table, figures, trials."""
+    results = Path(results)
+    data = json.loads(results.read_text())
+    name = data.get("benchmark", results.stem)
+    folder = results.parent
+    page = Page(
+        f"Benchmark {name}",
+        f"{results} - recorded {data.get('date', '?')} - report written {_stamp()}",
+    )
+    module = _bench_module(name)
+    if module is not None and module.get("__doc__"):
+        page.heading("Protocol")
+        page.pre(module["__doc__"].strip())
+    page.heading("Results")
+    text = _script_table(module, data)
+    if text:
+        page.raw(markdown_table(text))
+    else:
+        page.note("The benchmark script's table could not be rendered from these results.")
+    target = Path(
+        out
+        or (
+            folder / "report.html"
+            if results.name == "results.json"
+            else results.with_suffix(".html")
+        )
+    )
+    figure = _published_figure(module, data, target.parent / "plots", name)
+    if figure is not None:
+        page.image(figure, "loopfit beside the published figure.")
+    for picture in sorted(folder.glob("*.png")):
+        page.image(picture, picture.stem)
+    trials = data.get("per_trial") or data.get("trials")
+    if isinstance(trials, list) and trials and isinstance(trials[0], dict):
+        page.heading(f"Trials ({len(trials)})")
+        columns = [k for k, v in trials[0].items() if _is_scalar(v)]
+        page.table(columns, [[_cell(t.get(c)) for c in columns] for t in trials])
+    if data.get("errors"):
+        page.heading("Failed trials")
+        page.pre(json.dumps(data["errors"], indent=2))
+    page.heading("Settings and machine")
+    scalars = {k: v for k, v in data.items() if _is_scalar(v)}
+    page.table(("setting", "value"), [(k, _cell(v)) for k, v in scalars.items()])
+    for key in ("settings", "overrides", "environment"):
+        if isinstance(data.get(key), dict):
+            page.paragraph(key)
+            page.pre(json.dumps(data[key], indent=2))
+    return page.write(target)
+
+
+def _stored_learner(run: Any) -> Any:
+    """The run's learner holding its best (else latest) networks, or ``None`` without any."""
+    config, task, cls = run.load_learner_class()
+    learner = cls(task, config.learner_settings(), seed=config.seed)
+    for which in ("best", "latest"):
+        try:
+            learner.load_networks(run.load_networks(learner, which))
+        except FileNotFoundError:
+            continue
+        return learner
+    return None
+
+
+def _map_bounds(
+    task: Any, variables: tuple[str, str], data: Any, comparison: list
+) -> dict[str, tuple[float, float]]:
+    """Grid bounds per map variable: the working set where it bounds the variable, else the
+    1st to 99th percentile of the stored states (or of the test trajectories), widened 10 %."""
+    names = list(task.plant.state_names)
+    bounds = {}
+    for name in variables:
+        i = names.index(name)
+        low, high = float(task.working.low[i]), float(task.working.high[i])
+        if np.isfinite(low) and np.isfinite(high):
+            bounds[name] = (low, high)
+            continue
+        if data is not None and len(data):
+            values = data.state[:, i]
+        else:
+            values = np.concatenate([r.trajectories.states[:, :, i].ravel() for r in comparison])
+        values = values[np.isfinite(values)]
+        lo, hi = np.percentile(values, [1, 99]) if len(values) else (-1.0, 1.0)
+        pad = 0.1 * (hi - lo) if hi > lo else max(abs(lo), 1.0) * 0.1
+        bounds[name] = (float(lo - pad), float(hi + pad))
+    return bounds
+
+
+def _is_scalar(value: object) -> bool:
+    return isinstance(value, str | int | float | bool) or value is None
+
+
+def _cell(value: object) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}" if np.isfinite(value) else str(value)
+    return "" if value is None else str(value)
+
+
+def _bench_module(name: str) -> dict | None:
+    """The globals of bench/<name>.py where it can be found, else ``None``."""
+    import runpy
+
+    from loopfit.benchmarking import find_bench_script
+
+    try:
+        script = find_bench_script(name)
+    except FileNotFoundError:
+        return None
+    return runpy.run_path(str(script), run_name="loopfit_bench_report")
+
+
+def _bench_function(module: dict | None, name: str) -> Any:
+    """``name`` from the script, or from :mod:`loopfit.nfq_tables` for the scripts that run
+    its iterative-table protocol (they import its ``main``)."""
+    if module is None:
+        return None
+    if callable(module.get(name)):
+        return module[name]
+    from loopfit import nfq_tables
+
+    if module.get("main") is nfq_tables.main:
+        return getattr(nfq_tables, name, None)
+    return None
+
+
+def _script_table(module: dict | None, data: dict) -> str | None:
+    """The benchmark script's own Markdown table of ``data``, where it takes these results.
+
+    The scripts' ``table`` functions take the whole results or their list of trials, some
+    with a second argument (the published rows, the episode count).
+    """
+    function = _bench_function(module, "table")
+    if function is None:
+        return None
+    firsts = [data, data.get("per_trial"), data.get("trials"), data.get("rows")]
+    seconds = [(), (data.get("paper"),), (data.get("episodes"),), (data,)]
+    for first in firsts:
+        for rest in seconds:
+            if first is None or any(r is None for r in rest):
+                continue
+            try:
+                text = function(first, *rest)
+            except Exception:  # a table of another shape: try the next arguments
+                continue
+            if isinstance(text, str) and "|" in text:
+                return text
+    return None
+
+
+def _published_figure(module: dict | None, data: dict, folder: Path, name: str) -> Path | None:
+    """The bench script's ``published_comparison(results)`` rows as a figure, if it has one."""
+    from loopfit.report.plots import plot_benchmark_vs_published
+
+    function = _bench_function(module, "published_comparison")
+    if function is None:
+        return None
+    rows, ylabel = function(data)
+    if not rows:
+        return None
+    return plot_benchmark_vs_published(
+        rows,
+        folder / "published",
+        title=f"{name}: loopfit beside the published figure",
+        ylabel=ylabel,
+    )
