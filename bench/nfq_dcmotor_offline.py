@@ -11,6 +11,10 @@ episodes (half the data). The baseline is the GA-tuned PI of ``loopfit bench pid
 (``PID_GAINS["dcmotor-speed"]``), whose continuous voltage steps are clipped to the action
 set's +-0.3 V per cycle.
 
+``--cost tanh2`` relearns from the same data with the tanh^2 cost on the speed error
+(:data:`TANH2_COST`) and ``--hindsight N`` adds N hindsight set-point copies of every episode;
+the recorded run with both is ``bench/results/nfq-dcmotor-offline-tanh2-hindsight``.
+
 Figures per controller, on two test sets: ``dcmotor-speed`` (``--test-starts`` of its test
 starts, at rest, set-points in [-1, 1] rad/s, loads in [-0.02, 0.02] N m, 300 cycles) and
 ``dcmotor-speed-tracking`` (the set-point steps every 100 cycles, seed 002 fig. 11): the mean
@@ -28,11 +32,18 @@ from pathlib import Path
 
 import numpy as np
 
+from loopfit.tasks.costs import Tanh2Cost
+
 BUDGETS = (50, 25)
 GAMMA = 0.98
 """Discount of the recorded run (the task's own is seed 002's 1.0): with gamma 1 the Q values
 of this NoTG task drift and NFQ never moved the speed in 60 iterations (pilot, seed 0)."""
 NFQ_OPTIONS: dict = {"reinitialise": True, "hint_to_goal_repeat": 10}
+TANH2_COST = Tanh2Cost(index=2, mu=0.05, scale=0.01)
+"""``--cost tanh2``: seed 000's smooth cost on the speed error E (state index 2), 95 % of
+C = 0.01 at abs(E) = mu = 0.05 rad/s, zero only on the set-point: unlike seed 002's flat 0 /
+0.01 it rewards accuracy inside the 0.02 rad/s tolerance (pilot, seed 0: steady-state error
+0.005 rad/s after 60 iterations, against 0.028 with the flat cost)."""
 """Fresh weights every iteration (kept weights: MAE 0.33-0.37 rad/s after 45-60 iterations,
 re-initialised: 0.07) and hint-to-goal x10 at the task's 63 equilibrium hint states (x100
 would outnumber the 7500 data patterns six to one)."""
@@ -66,17 +77,46 @@ def tracking_figures(task_name: str, controller, n_starts: int) -> dict:
 
 
 def run_trial(
-    seed: int, episodes: int, iterations: tuple[int, ...], hidden: tuple, n_starts: int
+    seed: int,
+    episodes: int,
+    iterations: tuple[int, ...],
+    hidden: tuple,
+    n_starts: int,
+    cost: str = "minimum-time",
+    hindsight: int = 0,
 ) -> dict:
-    """NFQ offline on ``episodes`` random episodes, tested after each of ``iterations``."""
+    """NFQ offline on ``episodes`` random episodes, tested after each of ``iterations``.
+
+    ``cost`` ``"tanh2"`` relabels the data with :data:`TANH2_COST` before learning;
+    ``hindsight`` > 0 adds that many hindsight set-point copies of every episode
+    (:func:`loopfit.data.relabel.hindsight_set_points`, strategy "random"): more patterns from
+    the same interaction, which the reported interaction time does not count twice.
+    """
     from loopfit.benchmarking import random_episodes
+    from loopfit.data.relabel import hindsight_set_points, relabel
     from loopfit.learn import NFQ, NFQConfig
     from loopfit.tasks import make_task
 
     started = time.perf_counter()
     task = make_task("dcmotor-speed")
     data = random_episodes(task, seed, episodes, of=max(BUDGETS))
+    interaction_s = len(data) * task.plant.dt_s
     task = dataclasses.replace(task, gamma=GAMMA)
+    if cost == "tanh2":
+        task = dataclasses.replace(task, cost=TANH2_COST)
+        data = relabel(data, task)
+    elif cost != "minimum-time":
+        raise ValueError(f"cost must be 'minimum-time' or 'tanh2', got {cost!r}")
+    if hindsight:
+        data = hindsight_set_points(
+            data,
+            task,
+            "E",
+            "w",
+            strategy="random",
+            copies=hindsight,
+            rng=np.random.default_rng(seed),
+        )
     nfq = NFQ(task, NFQConfig(hidden=tuple(hidden), **NFQ_OPTIONS), seed=seed)
     tested = {}
     for k in range(1, max(iterations) + 1):
@@ -90,7 +130,8 @@ def run_trial(
     return {
         "seed": seed,
         "episodes": episodes,
-        "interaction_s": len(data) * task.plant.dt_s,
+        "interaction_s": interaction_s,
+        "patterns": len(data),
         "iterations": tested,
         "wall_s": time.perf_counter() - started,
     }
@@ -165,6 +206,15 @@ def main() -> None:
     parser.add_argument("--test-starts", type=int, default=200)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, default=Path("bench/results/nfq-dcmotor-offline"))
+    parser.add_argument(
+        "--cost",
+        choices=("minimum-time", "tanh2"),
+        default="minimum-time",
+        help="seed 002's flat cost (default) or the tanh^2 cost on the speed error",
+    )
+    parser.add_argument(
+        "--hindsight", type=int, default=0, help="hindsight set-point copies per episode"
+    )
     parser.add_argument("--quick", action="store_true", help="1 trial, 3 iterations")
     args = parser.parse_args()
     if args.quick:
@@ -179,12 +229,14 @@ def main() -> None:
         "starts": args.test_starts,
         "gamma": GAMMA,
         "nfq": NFQ_OPTIONS,
+        "cost": args.cost if args.cost == "minimum-time" else f"tanh2 mu={TANH2_COST.mu}",
+        "hindsight": args.hindsight,
     }
     stored = read_json(path, {})
     records = stored.get("per_trial", []) if stored.get("settings") == settings else []
     done = {(r["seed"], r["episodes"]) for r in records}
     jobs = [
-        ((s, b), (s, b, iterations, hidden, args.test_starts))
+        ((s, b), (s, b, iterations, hidden, args.test_starts, args.cost, args.hindsight))
         for s in range(args.trials)
         for b in BUDGETS
         if (s, b) not in done
