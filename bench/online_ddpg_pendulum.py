@@ -134,6 +134,26 @@ def table(records: list[dict]) -> str:
     return "\n".join(lines)
 
 
+ZOO_RETURN = -150.0
+"""rl-baselines3-zoo's DDPG on Pendulum-v1 after 20,000 steps: about -150 (the issue's figure)."""
+
+
+def published_comparison(results: dict) -> tuple[list[dict], str]:
+    """Test return after the last episode per learner, beside the zoo's figure."""
+    records = results.get("trials", [])
+    rows = [
+        {
+            "label": who,
+            "ours": [r["final_return"] for r in records if r["who"] == who],
+            "published": ZOO_RETURN,
+            "lower_is_better": False,
+            "source": "loopfit" if who.startswith("loopfit") else "Stable-Baselines3 (peer)",
+        }
+        for who in dict.fromkeys(r["who"] for r in records)
+    ]
+    return rows, "test return (higher is better)"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3)

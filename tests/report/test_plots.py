@@ -280,6 +280,28 @@ def test_benchmark_beside_published(tmp_path):
         plot_benchmark_vs_published([{"label": "x"}], tmp_path / "b", "t", "y")
 
 
+def test_benchmark_returns_and_a_peer_get_lines_and_their_own_legend_entry(tmp_path):
+    rows = [
+        {
+            "label": "loopfit DDPG",
+            "ours": [-152.0, -151.0],
+            "published": -150.0,
+            "lower_is_better": False,
+        },
+        {
+            "label": "SB3 DDPG",
+            "ours": -149.0,
+            "published": -150.0,
+            "lower_is_better": False,
+            "source": "Stable-Baselines3 (peer)",
+        },
+    ]
+    png = plot_benchmark_vs_published(rows, tmp_path / "returns", "pendulum", "return")
+    _written(png)
+    svg = png.with_suffix(".svg").read_text()
+    assert "Stable-Baselines3 (peer)" in svg and "per trial" in svg and "published" in svg
+
+
 def test_trajectory_plots_write_png_and_svg(tmp_path, pole):
     controller = NFQ(pole, seed=0).controller()
     starts = pole.test_start_states(2)

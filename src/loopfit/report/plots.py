@@ -170,11 +170,15 @@ def plot_benchmark_vs_published(
     """loopfit's results beside the published values, one group per row.
 
     Each row is ``{"label": str, "ours": float or [per-trial floats], "published": float or
-    None, "lower_is_better": bool}``. A single value of ours is a bar; per-trial values are a
-    bar at their median with each trial as a dot. The published value is a black line with a
-    diamond over the bar. The tick labels say whether lower or higher is better, and "published:
-    n/a" where there is no published value.
+    None, "lower_is_better": bool}``, optionally ``"source"`` (default ``"loopfit"``; a peer
+    library run in the same benchmark gets its own colour). A single value is a bar; per-trial
+    values are a bar at their median with each trial as a dot. Where a value is negative (a
+    return), bars from zero would mislead, so the median is drawn as a thick line instead. The
+    published value is a black line with a diamond. The tick labels (wrapped) say whether lower
+    or higher is better, and "published: n/a" where there is no published value.
     """
+    import textwrap
+
     rows = list(rows)
     if not rows:
         raise ValueError("give at least one row")
@@ -185,19 +189,39 @@ def plot_benchmark_vs_published(
             raise ValueError(f"row {i} lacks {sorted(missing)}; each row needs {sorted(needed)}")
         if len(np.atleast_1d(np.asarray(row["ours"], dtype=float))) == 0:
             raise ValueError(f"row {i} ({row['label']!r}): 'ours' holds no value")
-    fig, ax = _subplots(figsize=(max(6.0, 1.6 * len(rows) + 2), 5), layout="constrained")
-    trials_shown = published_shown = False
-    for i, row in enumerate(rows):
-        ours = np.atleast_1d(np.asarray(row["ours"], dtype=float))
+    values = [np.atleast_1d(np.asarray(row["ours"], dtype=float)) for row in rows]
+    as_bars = all((v >= 0).all() for v in values)
+    sources = list(dict.fromkeys(str(row.get("source", "loopfit")) for row in rows))
+    colours = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
+    colour = {name: colours[k % len(colours)] for k, name in enumerate(sources)}
+    fig, ax = _subplots(figsize=(max(6.0, 1.7 * len(rows) + 2), 5.2), layout="constrained")
+    shown: set[str] = set()
+
+    def once(label: str) -> str | None:
+        if label in shown:
+            return None
+        shown.add(label)
+        return label
+
+    for i, (row, ours) in enumerate(zip(rows, values, strict=True)):
+        source = str(row.get("source", "loopfit"))
         centre = float(np.median(ours))
-        ax.bar(
-            i, centre, width=0.6, color="tab:blue", alpha=0.8, label="loopfit" if i == 0 else None
-        )
+        if as_bars:
+            ax.bar(i, centre, width=0.6, color=colour[source], alpha=0.8, label=once(source))
+        else:
+            ax.plot(
+                [i - 0.3, i + 0.3],
+                [centre, centre],
+                color=colour[source],
+                lw=5,
+                solid_capstyle="butt",
+                label=once(source),
+            )
         ax.annotate(
             f"{centre:.3g}",
             (i - 0.3, centre),
             textcoords="offset points",
-            xytext=(1, 3),
+            xytext=(1, 4),
             ha="left",
             fontsize=8,
         )
@@ -208,35 +232,29 @@ def plot_benchmark_vs_published(
                 ours,
                 "o",
                 ms=4,
-                color="navy",
+                color="0.15",
                 mec="white",
                 mew=0.5,
-                label=None if trials_shown else "loopfit, per trial",
+                label=once("per trial"),
             )
-            trials_shown = True
-        published = row["published"]
-        if published is not None:
-            value = float(published)
-            ax.plot([i - 0.38, i + 0.38], [value, value], color="black", lw=2.5)
-            ax.plot(
-                i, value, "D", color="black", ms=7, label=None if published_shown else "published"
-            )
-            published_shown = True
+        if row["published"] is not None:
+            value = float(row["published"])
+            ax.plot([i - 0.38, i + 0.38], [value, value], color="black", lw=1.5)
+            ax.plot(i, value, "D", color="black", ms=7, label=once("published"))
     labels = [
-        f"{row['label']}\n({'lower' if row['lower_is_better'] else 'higher'} is better"
+        textwrap.fill(str(row["label"]), 26)
+        + f"\n({'lower' if row['lower_is_better'] else 'higher'} is better"
         + ("; published: n/a)" if row["published"] is None else ")")
         for row in rows
     ]
-    ax.set_xticks(range(len(rows)), labels, fontsize=9)
+    ax.set_xticks(range(len(rows)), labels, fontsize=8.5)
+    ax.set_xlim(-0.6, len(rows) - 0.4)
     ax.set_ylabel(ylabel)
     ax.grid(axis="y", alpha=0.3)
     handles, names = ax.get_legend_handles_labels()
-    if published_shown:
-        at = names.index("published")
-        handles[at] = Line2D([], [], color="black", lw=2.5, marker="D", ms=7)
-    rank = ["loopfit", "loopfit, per trial", "published"]
-    order = sorted(range(len(names)), key=lambda k: rank.index(names[k]))
-    ax.legend([handles[k] for k in order], [names[k] for k in order], loc="best", fontsize=9)
+    if "published" in names:
+        handles[names.index("published")] = Line2D([], [], color="black", lw=1.5, marker="D", ms=7)
+    ax.legend(handles, names, loc="best", fontsize=9)
     ax.set_title(title)
     return save_figure(fig, out)
 
