@@ -168,6 +168,34 @@ def test_mp4_needs_ffmpeg_and_streams_raw_frames_to_it(tmp_path, monkeypatch):
     assert int(out.read_text()) == 5 * 160 * 96 * 3
 
 
+@pytest.mark.skipif(
+    shutil.which("ffmpeg") is None or shutil.which("ffprobe") is None, reason="no ffmpeg"
+)
+def test_mp4_written_by_the_real_ffmpeg_holds_every_frame(tmp_path):
+    import subprocess
+
+    task, states, _ = _short_cartpole_episode(cycles=9, padding=0)
+    out = animate_trajectory(task, states, tmp_path / "a.mp4", fps=10, size=(160, 96))
+    probe = subprocess.run(
+        [
+            "ffprobe",
+            "-v",
+            "error",
+            "-count_frames",
+            "-show_entries",
+            "stream=codec_name,width,height,nb_read_frames",
+            "-of",
+            "default=nw=1",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    assert "codec_name=h264" in probe and "width=160" in probe and "height=96" in probe
+    assert "nb_read_frames=10" in probe
+
+
 def test_env_rgb_array_render_after_reset_and_step():
     env = TaskEnv("cartpole-regulator", render_mode="rgb_array")
     assert env.metadata["render_modes"] == ["rgb_array"] and env.metadata["render_fps"] == 50
