@@ -462,13 +462,71 @@ def _find_bench_script(name: str) -> Path:
 @app.command("bench", context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
 def bench_command(
     ctx: typer.Context,
-    name: Annotated[str, typer.Argument(help="benchmark, e.g. nfq-cartpole-regulator")],
+    name: Annotated[
+        str, typer.Argument(help="list, run NAME, or a benchmark's NAME (its script's options)")
+    ],
 ) -> None:
-    """Run the benchmark script bench/NAME.py (options after NAME go to the script)."""
+    """Benchmarks: `bench list`, `bench run NAME [--trials N] [--workers K] [--out DIR]
+    [--quick]`, or `bench NAME ...` with the script's own options (bench/NAME.py)."""
+    if name == "list":
+        _bench_list()
+        return
+    args = list(ctx.args)
+    if name == "run":
+        if not args or args[0].startswith("-"):
+            _fail("bench run needs a benchmark name; `loopfit bench list` names them")
+        name, args = args[0], _bench_run_arguments(args[0], args[1:])
     script = _find_bench_script(name)
-    sys.argv = [str(script), *ctx.args]
+    sys.argv = [str(script), *args]
     os.environ.setdefault("PYTHONHASHSEED", "0")
     runpy.run_path(str(script), run_name="__main__")
+
+
+def _bench_list() -> None:
+    from loopfit.protocols import PROTOCOLS
+
+    table = Table(title=f"{len(PROTOCOLS)} benchmark protocols (loopfit bench run NAME)")
+    for column in ("name", "published figure", "what", "trials"):
+        table.add_column(column)
+    for p in PROTOCOLS:
+        table.add_row(p.name, p.source, p.summary, p.trials_option or "-")
+    console.print(table)
+
+
+def _bench_run_arguments(name: str, args: list[str]) -> list[str]:
+    """The script's arguments for `bench run NAME`'s uniform options (the rest pass on)."""
+    from loopfit.protocols import protocol, script_arguments
+
+    try:
+        p = protocol(name)
+    except KeyError as e:
+        _fail(str(e.args[0]))
+    values: dict[str, object] = {"quick": False}
+    extra: list[str] = []
+    i = 0
+    while i < len(args):
+        arg = args[i]
+        key, _, inline = arg.partition("=")
+        if key in ("--trials", "--workers", "--out"):
+            value = inline if inline else (args[i + 1] if i + 1 < len(args) else None)
+            if value is None:
+                _fail(f"{key} needs a value")
+            i += 1 if inline else 2
+            try:
+                values[key[2:]] = value if key == "--out" else int(value)
+            except ValueError:
+                _fail(f"{key} must be an integer, got {value!r}")
+            continue
+        if arg == "--quick":
+            values["quick"] = True
+        else:
+            extra.append(arg)
+        i += 1
+    try:
+        return script_arguments(p, extra=extra, **values)  # type: ignore[arg-type]
+    except ValueError as e:
+        _fail(str(e))
+    raise AssertionError  # unreachable
 
 
 def main() -> None:

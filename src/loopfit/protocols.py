@@ -1,0 +1,193 @@
+"""The registered benchmark protocols: every published result loopfit reproduces, by name.
+
+Each :class:`Protocol` names its script in ``bench/`` (``nfq-pole-balancing`` is
+``bench/nfq_pole_balancing.py``), the source of the published figure it is set beside, and
+how the script names its repetition count (``--trials``, ``--seeds`` or ``--repetitions``),
+so ``loopfit bench run NAME --trials N`` means the same for every protocol. ``loopfit bench
+list`` prints them; the results land in ``bench/results/<name>`` unless ``--out`` says
+otherwise. The figures themselves, with the command and the machine, are in
+docs/benchmarks.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """One benchmark: its name, the published source and the script's trial option."""
+
+    name: str
+    source: str
+    summary: str
+    trials_option: str | None = "--trials"
+    """The script's option for the number of trials (``None``: it has no repetitions)."""
+    workers: bool = True
+    """Whether the script takes ``--workers``."""
+    quick: bool = True
+    """Whether the script has a ``--quick`` smoke-test form."""
+    out: bool = True
+    """Whether the script takes ``--out``."""
+
+    @property
+    def script(self) -> str:
+        """The script's file name under ``bench/``."""
+        return self.name.replace("-", "_") + ".py"
+
+
+PROTOCOLS: tuple[Protocol, ...] = (
+    Protocol(
+        "nfq-pole-balancing",
+        "NFQ 2005 Table 1 (SPECS.md 3.1)",
+        "pole balancing learned offline from random episodes, success over repetitions",
+        trials_option="--repetitions",
+    ),
+    Protocol(
+        "nfq-mountaincar",
+        "NFQ 2005 Table 2 (SPECS.md 3.1)",
+        "mountain car, episodes to the first success and best-policy cost",
+    ),
+    Protocol(
+        "nfq-cartpole-regulator",
+        "NFQ 2005 Table 3 (SPECS.md 3.1)",
+        "cart-pole regulator, first successful and best policy, beside the linear controller",
+    ),
+    Protocol(
+        "nfq-dcmotor-offline",
+        "seed 002 case study II",
+        "DC motor speed learned offline from random episodes, against a GA-tuned PI",
+    ),
+    Protocol(
+        "nfq-cstr",
+        "seed 000 (chemical reactor)",
+        "CSTR temperature, NFQ against the analytical nonlinear and the linear controller",
+    ),
+    Protocol(
+        "nfqca-maglev",
+        "seed 000 (magnetic levitation, NFQCA)",
+        "maglev regulator with NFQCA, episodes to a good controller, beside a scheduled LQR",
+    ),
+    Protocol(
+        "nfq-double-cartpole",
+        "seed 000 (double cart-pole, NFQ and NFQCA)",
+        "double cart-pole balancing, episodes until it balances",
+    ),
+    Protocol(
+        "nfq-cartpole-swingup",
+        "NFQ2.0 (Lange, Hafner & Riedmiller 2025)",
+        "cart-pole swing-up with NFQ, episodes to the first success",
+    ),
+    Protocol(
+        "online-cartpole-study",
+        "seed 004 (cart-pole study)",
+        "SARSA, Q-learning and RBF Q-learning beside NFQ, episodes until 200 steps balance",
+        trials_option="--seeds",
+    ),
+    Protocol(
+        "online-taxi",
+        "seed 001 sect. 3.1 (Taxi)",
+        "tabular Q-learning on Taxi under three exploration schedules",
+        trials_option="--seeds",
+    ),
+    Protocol(
+        "online-reinforce-cartpole",
+        "seed 001 sect. 3.2 (REINFORCE)",
+        "REINFORCE on the 200-step cart-pole, with and without return normalisation",
+        trials_option="--seeds",
+    ),
+    Protocol(
+        "online-ddpg-pendulum",
+        "seed 001 sect. 3.3; rl-baselines3-zoo (about -150)",
+        "DDPG on the pendulum, gamma 0.99 and 0.999, beside Stable-Baselines3 (--peers)",
+        trials_option="--seeds",
+    ),
+    Protocol(
+        "quadrotor-study",
+        "seed 001 chapter 4",
+        "quadrotor altitude: DDPG R2/R3/R4, NFQ, NFQCA and the GA-tuned PID on three cases",
+        trials_option=None,
+    ),
+    Protocol(
+        "pid-tuning",
+        "seed 001 sect. 4.3.2 (GA-tuned PID)",
+        "the genetic algorithm tunes the PIDs of the cart-pole, quadrotor and DC motor",
+        trials_option=None,
+        workers=False,
+    ),
+    Protocol(
+        "mountaincar-optimum",
+        "NFQ 2005 Table 2's best cost (28.7), checked",
+        "near-optimal mountain-car cost by exhaustive search over bang-bang switching times",
+        trials_option=None,
+        workers=False,
+        quick=False,
+        out=False,
+    ),
+    Protocol(
+        "speed",
+        "loopfit's own speed figures",
+        "NFQ iteration (300 Rprop epochs) and batched policy evaluation timings",
+        trials_option=None,
+        workers=False,
+    ),
+    Protocol(
+        "throughput",
+        "Gymnasium CartPole-v1 (same run)",
+        "cart-pole plant steps per second, loopfit beside Gymnasium",
+        trials_option=None,
+        workers=False,
+    ),
+    Protocol(
+        "report-screenshot",
+        "issue 7 (headless Chromium)",
+        "open a run's report.html in headless Chromium and check its images render",
+        trials_option=None,
+        workers=False,
+        quick=False,
+    ),
+)
+
+
+def protocol(name: str) -> Protocol:
+    """The registered protocol ``name``; a clear error naming the registered ones otherwise."""
+    for p in PROTOCOLS:
+        if p.name == name:
+            return p
+    raise KeyError(
+        f"no benchmark protocol {name!r}; registered: {', '.join(p.name for p in PROTOCOLS)}"
+    )
+
+
+def script_arguments(
+    p: Protocol,
+    *,
+    trials: int | None = None,
+    workers: int | None = None,
+    out: str | None = None,
+    quick: bool = False,
+    extra: list[str] | None = None,
+) -> list[str]:
+    """The command-line arguments of ``p``'s script for ``loopfit bench run``'s options."""
+    args: list[str] = []
+    if trials is not None:
+        if p.trials_option is None:
+            raise ValueError(f"benchmark {p.name!r} has no trials to count; drop --trials")
+        if trials < 1:
+            raise ValueError(f"--trials must be >= 1, got {trials}")
+        args += [p.trials_option, str(trials)]
+    if workers is not None:
+        if not p.workers:
+            raise ValueError(f"benchmark {p.name!r} runs in one process; drop --workers")
+        if workers < 1:
+            raise ValueError(f"--workers must be >= 1, got {workers}")
+        args += ["--workers", str(workers)]
+    if out is not None:
+        if not p.out:
+            raise ValueError(f"benchmark {p.name!r} writes no files; drop --out")
+        args += ["--out", out]
+    if quick:
+        if not p.quick:
+            raise ValueError(f"benchmark {p.name!r} has no --quick form")
+        args.append("--quick")
+    return args + list(extra or [])

@@ -1,0 +1,106 @@
+"""The benchmark registry: every bench script is a protocol, with the options it claims."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from loopfit.cli import app
+from loopfit.protocols import PROTOCOLS, protocol, script_arguments
+
+BENCH = Path(__file__).resolve().parents[1] / "bench"
+NFQ_TABLES = Path(__file__).resolve().parents[1] / "src" / "loopfit" / "nfq_tables.py"
+runner = CliRunner()
+
+
+def _options(script: Path) -> str:
+    """The source that defines the script's command line (nfq_tables for its users)."""
+    text = script.read_text()
+    if "from loopfit.nfq_tables import main" in text:
+        text += NFQ_TABLES.read_text()
+    return text
+
+
+def test_every_bench_script_is_a_registered_protocol_and_back():
+    scripts = {p.name for p in BENCH.glob("*.py")}
+    registered = {p.script for p in PROTOCOLS}
+    assert scripts == registered
+    assert len({p.name for p in PROTOCOLS}) == len(PROTOCOLS)
+
+
+@pytest.mark.parametrize("p", PROTOCOLS, ids=lambda p: p.name)
+def test_the_options_a_protocol_claims_are_its_scripts(p):
+    source = _options(BENCH / p.script)
+    claimed = {
+        p.trials_option: p.trials_option is not None,
+        "--workers": p.workers,
+        "--quick": p.quick,
+        "--out": p.out,
+    }
+    for option, has in claimed.items():
+        if option is not None:
+            assert (f'"{option}"' in source) == has, (p.name, option)
+
+
+def test_script_arguments_map_the_uniform_options():
+    assert script_arguments(protocol("online-taxi"), trials=4, workers=2, out="o", quick=True) == [
+        "--seeds",
+        "4",
+        "--workers",
+        "2",
+        "--out",
+        "o",
+        "--quick",
+    ]
+    assert script_arguments(protocol("nfq-pole-balancing"), trials=5, extra=["--epochs", "9"]) == [
+        "--repetitions",
+        "5",
+        "--epochs",
+        "9",
+    ]
+    with pytest.raises(ValueError, match="no trials"):
+        script_arguments(protocol("speed"), trials=2)
+    with pytest.raises(ValueError, match="no --quick"):
+        script_arguments(protocol("mountaincar-optimum"), quick=True)
+    with pytest.raises(ValueError, match=">= 1"):
+        script_arguments(protocol("nfq-mountaincar"), trials=0)
+    with pytest.raises(KeyError, match="registered: nfq-pole-balancing"):
+        protocol("nope")
+
+
+def test_bench_list_and_run_on_the_command_line(monkeypatch, tmp_path):
+    listed = runner.invoke(app, ["bench", "list"])
+    assert listed.exit_code == 0
+    for p in PROTOCOLS:
+        assert p.name in listed.output
+    seen = {}
+
+    def fake_run_path(path, run_name):
+        import sys
+
+        seen["script"], seen["argv"] = Path(path).name, list(sys.argv[1:])
+
+    monkeypatch.setattr("runpy.run_path", fake_run_path)
+    args = ["bench", "run", "online-cartpole-study", "--trials", "2", "--workers=1", "--quick"]
+    result = runner.invoke(app, [*args, "--learners", "sarsa", "--out", str(tmp_path)])
+    assert result.exit_code == 0, result.output
+    assert seen["script"] == "online_cartpole_study.py"
+    assert seen["argv"] == [
+        "--seeds",
+        "2",
+        "--workers",
+        "1",
+        "--out",
+        str(tmp_path),
+        "--quick",
+        "--learners",
+        "sarsa",
+    ]
+    bad = runner.invoke(app, ["bench", "run", "speed", "--trials", "3"])
+    assert bad.exit_code == 2 and "no trials to count" in bad.output
+    bad = runner.invoke(app, ["bench", "run", "nfq-mountaincar", "--trials", "x"])
+    assert bad.exit_code == 2 and "integer" in bad.output
+    bad = runner.invoke(app, ["bench", "run"])
+    assert bad.exit_code == 2 and "bench list" in bad.output
