@@ -529,6 +529,48 @@ def _bench_run_arguments(name: str, args: list[str]) -> list[str]:
     raise AssertionError  # unreachable
 
 
+@app.command("tune")
+def tune_command(
+    task: Annotated[str, typer.Argument(help="task to tune on, e.g. pole-balance")],
+    learner: Annotated[str, typer.Option(help="learner whose settings are searched")] = "nfq",
+    trials: Annotated[int, typer.Option(min=1, help="settings to try (finished, in all)")] = 20,
+    episodes: Annotated[int, typer.Option(min=1, help="episodes per learning run")] = 50,
+    seeds: Annotated[int, typer.Option(min=1, help="learning runs per setting")] = 1,
+    workers: Annotated[int, typer.Option(min=1, help="worker processes")] = 1,
+    seed: Annotated[int, typer.Option(help="seed of the sampler")] = 0,
+    out: Annotated[
+        Path | None, typer.Option(help="study folder (default runs/tune/<task>)")
+    ] = None,
+) -> None:
+    """Search a learner's settings with Optuna: minimise the episodes to the first success."""
+    from loopfit.tasks import make_task
+    from loopfit.tune import tune
+
+    _single_thread()
+    try:
+        make_task(task)
+    except KeyError as e:
+        _fail(str(e.args[0]))
+    out = out or Path("runs") / "tune" / task
+    try:
+        result = tune(
+            task, learner, trials, out, episodes=episodes, seeds=seeds, workers=workers, seed=seed
+        )
+    except ValueError as e:
+        _fail(str(e))
+    table = Table(title=f"{task}, {learner}: {result.finished} trials in {out / 'study.db'}")
+    for column in ("trial", "episodes to first success (mean)", "settings"):
+        table.add_column(column)
+    ranked = sorted((t for t in result.study.trials if t.value is not None), key=lambda t: t.value)
+    for t in ranked[:10]:
+        table.add_row(
+            str(t.number), f"{t.value:.1f}", ", ".join(f"{k}={v}" for k, v in t.params.items())
+        )
+    console.print(table)
+    if result.best_overrides:
+        console.print(f"best setting: {out / 'best.yaml'} (value {result.best_value:.1f})")
+
+
 def main() -> None:
     app()
 

@@ -1,0 +1,228 @@
+"""Hyperparameter search for a learner on a task with Optuna, on loopfit's trial executor.
+
+``loopfit tune TASK --learner nfq --trials N`` samples learner settings (Optuna's TPE sampler,
+seeded), runs each setting as ``--seeds`` learning runs of ``--episodes`` episodes on the
+local worker processes of :func:`loopfit.benchmarking.run_parallel` (one torch thread each),
+and minimises a benchmark figure: the mean over seeds of the episodes to the first successful
+policy (NFQ 2005's Table 3 figure), a run without one counting ``2 x episodes``. The study
+lives in ``OUT/study.db`` (SQLite), so an interrupted search resumes: finished trials stay,
+the trials that were running are asked again. A setting whose runs fail is recorded as a
+failed trial with its error and does not stop the search. ``OUT/best.yaml`` holds the best
+setting as LearnConfig overrides (``loopfit bench ... --config OUT/best.yaml``).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from loopfit.benchmarking import run_parallel, write_json
+
+SearchSpace = Callable[[Any], dict[str, Any]]
+"""Maps an ``optuna.Trial`` to LearnConfig overrides (a dict for ``LearnConfig.from_dict``)."""
+
+
+def nfq_space(trial: Any) -> dict[str, Any]:
+    """NFQ's settings that decide how fast it learns: network size, iterations per episode,
+    fresh weights per iteration, Rprop epochs, hint-to-goal (the seeds' and our pilots' knobs)."""
+    hidden = trial.suggest_categorical("hidden", ["5,5", "10,10", "20,20", "32,32"])
+    return {
+        "iterations_per_episode": trial.suggest_int("iterations_per_episode", 1, 3),
+        "nfq": {
+            "hidden": [int(h) for h in hidden.split(",")],
+            "reinitialise": trial.suggest_categorical("reinitialise", [True, False]),
+            "hint_to_goal_repeat": trial.suggest_categorical("hint_to_goal_repeat", [0, 10, 100]),
+            "rprop": {"epochs": trial.suggest_categorical("epochs", [100, 300, 600])},
+        },
+    }
+
+
+SEARCH_SPACES: dict[str, SearchSpace] = {"nfq": nfq_space}
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    """What a search found: the best trial's value, settings and overrides, and the study."""
+
+    best_value: float
+    best_params: dict[str, Any]
+    best_overrides: dict[str, Any]
+    finished: int
+    study: Any
+
+
+def evaluate_setting(
+    overrides: dict[str, Any], task: str, episodes: int, seed: int, out: str
+) -> dict[str, Any]:
+    """One learning run of a setting; its episodes to the first success and best cost."""
+    import torch
+
+    from loopfit.experiment import LearnConfig, learn
+
+    torch.set_num_threads(1)
+    config = LearnConfig.from_dict({**overrides, "task": task, "episodes": episodes, "seed": seed})
+    summary = learn(config, out, force=True)
+    first = summary.first_success.episode if summary.first_success else None
+    best = summary.best.cost if summary.best else None
+    return {"seed": seed, "first_success": first, "best_cost": best, "wall_s": summary.wall_s}
+
+
+def objective(records: list[dict[str, Any]], episodes: int) -> float:
+    """Mean episodes to the first successful policy; a run without one counts 2 x episodes."""
+    values = [
+        r["first_success"] if r["first_success"] is not None else 2 * episodes for r in records
+    ]
+    return float(sum(values) / len(values))
+
+
+def tune(
+    task: str,
+    learner: str,
+    trials: int,
+    out: str | Path,
+    *,
+    episodes: int = 50,
+    seeds: int = 1,
+    workers: int = 1,
+    seed: int = 0,
+    space: SearchSpace | None = None,
+    fixed: dict[str, Any] | None = None,
+) -> TuneResult:
+    """Run (or resume) the search until ``trials`` trials have finished; see the module doc.
+
+    ``fixed`` are LearnConfig overrides every trial shares (the sampled ones win); ``space``
+    replaces the learner's registered search space.
+    """
+    import optuna
+
+    if space is None:
+        if learner not in SEARCH_SPACES:
+            raise ValueError(
+                f"no search space for learner {learner!r}; registered: {', '.join(SEARCH_SPACES)}"
+            )
+        space = SEARCH_SPACES[learner]
+    for name, value in (("trials", trials), ("episodes", episodes), ("seeds", seeds)):
+        if not isinstance(value, int) or value < 1:
+            raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(
+        study_name=f"{task}-{learner}",
+        storage=f"sqlite:///{out / 'study.db'}",
+        load_if_exists=True,
+        direction="minimize",
+        sampler=optuna.samplers.TPESampler(seed=seed, constant_liar=True),
+    )
+    _requeue_interrupted(study)
+    started = time.perf_counter()
+    while (done := _finished(study)) < trials:
+        batch = [study.ask() for _ in range(min(max(workers, 1), trials - done))]
+        settings = {}
+        for t in batch:
+            overrides = _merge({**(fixed or {}), "learner": learner}, space(t))
+            t.set_user_attr("overrides", json.dumps(overrides))
+            settings[t.number] = overrides
+        jobs = [
+            (
+                (t.number, s),
+                (
+                    settings[t.number],
+                    task,
+                    episodes,
+                    s,
+                    str(out / f"trial-{t.number:04d}" / f"seed-{s}"),
+                ),
+            )
+            for t in batch
+            for s in range(seeds)
+        ]
+        records = run_parallel(evaluate_setting, jobs, workers)
+        for t in batch:
+            mine = [r for r in records if r["key"][0] == t.number]
+            errors = [r["error"] for r in mine if "error" in r]
+            if errors:
+                t.set_user_attr("error", errors[0])
+                study.tell(t, state=optuna.trial.TrialState.FAIL)
+                continue
+            t.set_user_attr("runs", json.dumps(mine))
+            study.tell(t, objective(mine, episodes))
+    result = _result(study, out, task, learner, episodes, seeds, time.perf_counter() - started)
+    return result
+
+
+def _merge(base: dict[str, Any], update: dict[str, Any]) -> dict[str, Any]:
+    merged = dict(base)
+    for key, value in update.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = _merge(merged[key], value)
+        else:
+            merged[key] = value
+    return merged
+
+
+def _finished(study: Any) -> int:
+    import optuna
+
+    states = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.FAIL)
+    return sum(t.state in states and "interrupted" not in t.user_attrs for t in study.trials)
+
+
+def _requeue_interrupted(study: Any) -> None:
+    """Trials left running by an interrupted search: ask their settings again, mark them failed."""
+    import optuna
+
+    for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
+        if t.params:
+            study.enqueue_trial(t.params)
+        study._storage.set_trial_user_attr(t._trial_id, "interrupted", True)
+        study._storage.set_trial_state_values(t._trial_id, optuna.trial.TrialState.FAIL)
+
+
+def _result(
+    study: Any, out: Path, task: str, learner: str, episodes: int, seeds: int, wall_s: float
+) -> TuneResult:
+    import optuna
+
+    complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+    rows = [
+        {
+            "number": t.number,
+            "state": t.state.name,
+            "value": t.value,
+            "params": t.params,
+            "runs": json.loads(t.user_attrs.get("runs", "[]")),
+            "error": t.user_attrs.get("error"),
+        }
+        for t in study.trials
+        if "interrupted" not in t.user_attrs
+    ]
+    best = study.best_trial if complete else None
+    overrides = json.loads(best.user_attrs["overrides"]) if best else {}
+    write_json(
+        out / "results.json",
+        {
+            "tune": f"{task}-{learner}",
+            "date": time.strftime("%Y-%m-%d"),
+            "objective": f"mean episodes to the first successful policy over {seeds} seed(s), "
+            f"{episodes} episodes per run, none = {2 * episodes}",
+            "wall_s_this_session": wall_s,
+            "best": {"value": best.value, "params": best.params} if best else None,
+            "trials": rows,
+        },
+    )
+    if best:
+        (out / "best.yaml").write_text(yaml.safe_dump(overrides, sort_keys=False))
+    return TuneResult(
+        best.value if best else float("nan"),
+        best.params if best else {},
+        overrides,
+        _finished(study),
+        study,
+    )
