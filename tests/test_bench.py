@@ -38,10 +38,45 @@ def test_parallel_trials_run_in_worker_processes_and_keep_going_after_a_failure(
     assert by_key[2]["value"] == 4 and "ValueError: three" in by_key[3]["error"]
 
 
+def test_ray_executor_runs_trials_on_a_local_cluster_of_two_cpus():
+    import os
+
+    import pytest
+
+    ray = pytest.importorskip("ray")
+    from loopfit.benchmarking import run_parallel
+
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        seen = []
+        jobs = [(k, (k,)) for k in range(4)]
+        records = run_parallel(_square_or_fail, jobs, 2, on_result=seen.append, executor="ray")
+        assert ray.is_initialized()  # the test's cluster is left to the test
+    finally:
+        ray.shutdown()
+    by_key = {r["key"]: r for r in records}
+    assert sorted(by_key) == [0, 1, 2, 3] and len(seen) == 4
+    assert by_key[2]["value"] == 4 and "ValueError: three" in by_key[3]["error"]
+    assert {r["pid"] for r in records if "pid" in r} - {os.getpid()}  # ran in Ray's workers
+
+
+def test_executor_names_are_checked(monkeypatch):
+    import pytest
+
+    from loopfit.benchmarking import run_parallel
+
+    with pytest.raises(ValueError, match="'local', 'ray' or 'ray:ADDRESS'"):
+        run_parallel(_square_or_fail, [], 1, executor="dask")
+    monkeypatch.setenv("LOOPFIT_EXECUTOR", "local")
+    assert run_parallel(_square_or_fail, [(2, (2,))], 1)[0]["value"] == 4
+
+
 def _square_or_fail(k: int) -> dict:
+    import os
+
     if k == 3:
         raise ValueError("three")
-    return {"value": k * k}
+    return {"value": k * k, "pid": os.getpid()}
 
 
 def test_table_sets_ours_beside_the_paper():

@@ -98,6 +98,14 @@ def test_bench_list_and_run_on_the_command_line(monkeypatch, tmp_path):
         "--learners",
         "sarsa",
     ]
+    import os
+
+    monkeypatch.setenv("LOOPFIT_EXECUTOR", "local")  # restored after the test
+    result = runner.invoke(app, ["bench", "run", "speed", "--ray", "--quick"])
+    assert result.exit_code == 0 and os.environ["LOOPFIT_EXECUTOR"] == "ray"
+    assert seen["argv"] == ["--quick"]
+    result = runner.invoke(app, ["bench", "run", "speed", "--ray", "10.0.0.5:6379"])
+    assert result.exit_code == 0 and os.environ["LOOPFIT_EXECUTOR"] == "ray:10.0.0.5:6379"
     bad = runner.invoke(app, ["bench", "run", "speed", "--trials", "3"])
     assert bad.exit_code == 2 and "no trials to count" in bad.output
     bad = runner.invoke(app, ["bench", "run", "nfq-mountaincar", "--trials", "x"])

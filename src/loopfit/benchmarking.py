@@ -58,28 +58,49 @@ def guarded(function: Callable[..., dict], key: Any, *args: Any) -> dict:
         }
 
 
+EXECUTOR_ENV = "LOOPFIT_EXECUTOR"
+"""``local`` (default) or ``ray`` / ``ray:ADDRESS``: the executor of every benchmark script,
+set by ``loopfit bench run NAME --ray [ADDRESS]`` so the scripts need no option of their own."""
+
+
 def run_parallel(
     function: Callable[..., dict],
     jobs: Iterable[tuple[Any, tuple]],
     workers: int,
     on_result: Callable[[dict], None] | None = None,
+    executor: str | None = None,
 ) -> list[dict]:
     """Run ``function(*args)`` for every ``(key, args)`` of ``jobs`` on ``workers`` processes.
 
     ``function`` must be importable by the worker processes (a module-level function). Returns
     the records in completion order; ``on_result`` sees each one as it arrives (to save it).
-    With ``workers == 1`` the jobs run in this process, in order.
+    With ``workers == 1`` the jobs run in this process, in order. ``executor`` (default: the
+    ``LOOPFIT_EXECUTOR`` environment variable, else ``"local"``) ``"ray"`` runs the jobs as Ray
+    tasks of one CPU each on the cluster Ray finds (``RAY_ADDRESS``, or a local one of
+    ``workers`` CPUs it starts), ``"ray:ADDRESS"`` on the cluster at ADDRESS; Ray is the
+    optional ``ray`` extra. Every job's exception becomes an error record, on any executor.
     """
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers!r}")
+    executor = executor or os.environ.get(EXECUTOR_ENV, "") or "local"
+    kind, _, address = executor.partition(":")
+    if kind not in ("local", "ray"):
+        raise ValueError(f"executor must be 'local', 'ray' or 'ray:ADDRESS', got {executor!r}")
     jobs = list(jobs)
-    records = []
+    records: list[dict] = []
+
+    def keep(record: dict) -> None:
+        records.append(record)
+        if on_result is not None:
+            on_result(record)
+
+    if kind == "ray":
+        _run_on_ray(function, jobs, workers, keep, address or None)
+        return records
     if workers == 1:
         init_worker()
         for key, args in track(jobs, "benchmark trials", standalone=True):
-            records.append(guarded(function, key, *args))
-            if on_result is not None:
-                on_result(records[-1])
+            keep(guarded(function, key, *args))
         return records
     with ProcessPoolExecutor(
         workers, mp_context=get_context("spawn"), initializer=init_worker
@@ -88,10 +109,49 @@ def run_parallel(
         for future in track(
             as_completed(futures), "benchmark trials", len(futures), standalone=True
         ):
-            records.append(future.result())
-            if on_result is not None:
-                on_result(records[-1])
+            keep(future.result())
     return records
+
+
+def _guarded_on_a_worker(function: Callable[..., dict], key: Any, *args: Any) -> dict:
+    init_worker()
+    return guarded(function, key, *args)
+
+
+def _run_on_ray(
+    function: Callable[..., dict],
+    jobs: list[tuple[Any, tuple]],
+    workers: int,
+    keep: Callable[[dict], None],
+    address: str | None,
+) -> None:
+    """The jobs as Ray tasks of one CPU each; Ray is started (and stopped) here if needed."""
+    try:
+        import ray
+    except ImportError as e:
+        raise ImportError(
+            "the Ray executor needs the ray package: pip install 'loopfit[ray]'"
+        ) from e
+    started = not ray.is_initialized()
+    if started:
+        if address is None and not os.environ.get("RAY_ADDRESS"):
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+        else:
+            ray.init(address=address, log_to_driver=False)
+    try:
+        task = ray.remote(num_cpus=1, max_retries=0)(_guarded_on_a_worker)
+        pending = {task.remote(function, key, *args): key for key, args in jobs}
+        for _ in track(range(len(pending)), "benchmark trials (Ray)", standalone=True):
+            done, _ = ray.wait(list(pending), num_returns=1)
+            ref = done[0]
+            key = pending.pop(ref)
+            try:
+                keep(ray.get(ref))
+            except Exception as e:  # the worker itself died: still one record, not fatal
+                keep({"key": key, "error": f"{type(e).__name__}: {e}"})
+    finally:
+        if started:
+            ray.shutdown()
 
 
 def random_episodes(task: Task, seed: int, episodes: int, of: int) -> Transitions:

@@ -467,7 +467,7 @@ def bench_command(
     ],
 ) -> None:
     """Benchmarks: `bench list`, `bench run NAME [--trials N] [--workers K] [--out DIR]
-    [--quick]`, or `bench NAME ...` with the script's own options (bench/NAME.py)."""
+    [--quick] [--ray [ADDRESS]]`, or `bench NAME ...` with the script's own options."""
     if name == "list":
         _bench_list()
         return
@@ -519,6 +519,15 @@ def _bench_run_arguments(name: str, args: list[str]) -> list[str]:
             continue
         if arg == "--quick":
             values["quick"] = True
+        elif key == "--ray":
+            address = inline or (
+                args[i + 1] if i + 1 < len(args) and not args[i + 1].startswith("-") else ""
+            )
+            if address and not inline:
+                i += 1
+            from loopfit.benchmarking import EXECUTOR_ENV
+
+            os.environ[EXECUTOR_ENV] = f"ray:{address}" if address else "ray"
         else:
             extra.append(arg)
         i += 1
@@ -541,6 +550,9 @@ def tune_command(
     out: Annotated[
         Path | None, typer.Option(help="study folder (default runs/tune/<task>)")
     ] = None,
+    executor: Annotated[
+        str, typer.Option(help="local (worker processes), ray, or ray:ADDRESS")
+    ] = "local",
 ) -> None:
     """Search a learner's settings with Optuna: minimise the episodes to the first success."""
     from loopfit.tasks import make_task
@@ -554,9 +566,17 @@ def tune_command(
     out = out or Path("runs") / "tune" / task
     try:
         result = tune(
-            task, learner, trials, out, episodes=episodes, seeds=seeds, workers=workers, seed=seed
+            task,
+            learner,
+            trials,
+            out,
+            episodes=episodes,
+            seeds=seeds,
+            workers=workers,
+            seed=seed,
+            executor=executor,
         )
-    except ValueError as e:
+    except (ValueError, ImportError) as e:
         _fail(str(e))
     table = Table(title=f"{task}, {learner}: {result.finished} trials in {out / 'study.db'}")
     for column in ("trial", "episodes to first success (mean)", "settings"):

@@ -93,11 +93,13 @@ def tune(
     seed: int = 0,
     space: SearchSpace | None = None,
     fixed: dict[str, Any] | None = None,
+    executor: str | None = None,
 ) -> TuneResult:
     """Run (or resume) the search until ``trials`` trials have finished; see the module doc.
 
     ``fixed`` are LearnConfig overrides every trial shares (the sampled ones win); ``space``
-    replaces the learner's registered search space.
+    replaces the learner's registered search space; ``executor`` is
+    :func:`~loopfit.benchmarking.run_parallel`'s (``"local"``, ``"ray"``, ``"ray:ADDRESS"``).
     """
     import optuna
 
@@ -143,7 +145,7 @@ def tune(
             for t in batch
             for s in range(seeds)
         ]
-        records = run_parallel(evaluate_setting, jobs, workers)
+        records = run_parallel(evaluate_setting, jobs, workers, executor=executor)
         for t in batch:
             mine = [r for r in records if r["key"][0] == t.number]
             errors = [r["error"] for r in mine if "error" in r]
