@@ -150,8 +150,8 @@ def pi_rows(n_starts: int) -> dict:
 
 def table(results: dict) -> str:
     lines = [
-        "| controller | data | regulation MAE | steady MAE | cycles outside | tracking MAE | "
-        "steady MAE | cycles outside |",
+        "| controller | data | regulation MAE [rad/s] | steady MAE | cycles outside | "
+        "tracking MAE | steady MAE | cycles outside |",
         "|---|---|---|---|---|---|---|---|",
     ]
 

@@ -30,3 +30,19 @@ def test_every_picture_docs_reports_md_shows_exists():
     assert len(images) >= 6
     for image in images:
         assert (ROOT / "docs" / image).exists(), f"missing picture {image}"
+
+
+def test_benchmark_tables_match_the_stored_results():
+    from loopfit.bench_tables import blocks, update
+
+    doc = ROOT / "docs/benchmarks.md"
+    assert len(blocks(doc.read_text())) >= 10
+    import os
+
+    here = os.getcwd()
+    os.chdir(ROOT)  # the scripts are found under the working folder
+    try:
+        stale = update(doc, ROOT, check=True)
+    finally:
+        os.chdir(here)
+    assert not stale, "docs/benchmarks.md is stale: run loopfit bench report"

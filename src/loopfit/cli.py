@@ -467,11 +467,15 @@ def bench_command(
     ],
 ) -> None:
     """Benchmarks: `bench list`, `bench run NAME [--trials N] [--workers K] [--out DIR]
-    [--quick] [--ray [ADDRESS]]`, or `bench NAME ...` with the script's own options."""
+    [--quick] [--ray [ADDRESS]]`, `bench report [--check]` (docs/benchmarks.md's tables from
+    the stored results), or `bench NAME ...` with the script's own options."""
     if name == "list":
         _bench_list()
         return
     args = list(ctx.args)
+    if name == "report":
+        _bench_report(args)
+        return
     if name == "run":
         if not args or args[0].startswith("-"):
             _fail("bench run needs a benchmark name; `loopfit bench list` names them")
@@ -480,6 +484,31 @@ def bench_command(
     sys.argv = [str(script), *args]
     os.environ.setdefault("PYTHONHASHSEED", "0")
     runpy.run_path(str(script), run_name="__main__")
+
+
+def _bench_report(args: list[str]) -> None:
+    """`bench report [--check] [DOC]`: regenerate DOC's tables from the stored results."""
+    from loopfit.bench_tables import blocks, update
+
+    check = "--check" in args
+    rest = [a for a in args if a != "--check"]
+    if any(a.startswith("-") for a in rest) or len(rest) > 1:
+        _fail(f"bench report takes [--check] [DOC], got {' '.join(args)}")
+    doc = Path(rest[0]) if rest else Path("docs/benchmarks.md")
+    if not doc.exists():
+        _fail(f"no document {doc}")
+    try:
+        stale = update(doc, check=check)
+    except (FileNotFoundError, ValueError) as e:
+        _fail(str(e))
+    n = len(blocks(doc.read_text()))
+    if check:
+        if stale:
+            console.print(f"{doc}: tables differ from the stored results; run loopfit bench report")
+            raise typer.Exit(1)
+        console.print(f"{doc}: all {n} generated tables match the stored results")
+    else:
+        console.print(f"{doc}: {n} tables " + ("rewritten" if stale else "already current"))
 
 
 def _bench_list() -> None:

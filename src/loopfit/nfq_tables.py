@@ -140,6 +140,10 @@ def table(results: dict, paper: dict) -> str:
         "",
         f"successful trials: {results['successful_trials']} / {finished}{of}"
         f" (failed to run: {len(results['errors'])})",
+    ]
+    if not results["baselines"] and "linear_cycles_outside_goal" not in paper:
+        return "\n".join(lines)
+    lines += [
         "",
         "| designed controller | success | failures | mean cycles outside goal |",
         "|---|---|---|---|",

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from loopfit.bench_tables import bench_function, bench_module, script_table
 from loopfit.report.html import Page, markdown_table
 
 MAP_VARIABLES: dict[str, tuple[str, str]] = {
@@ -269,12 +270,12 @@ def write_benchmark_report(results: str | Path, out: str | Path | None = None) -
         f"Benchmark {name}",
         f"{results} - recorded {data.get('date', '?')} - report written {_stamp()}",
     )
-    module = _bench_module(name)
+    module = bench_module(name)
     if module is not None and module.get("__doc__"):
         page.heading("Protocol")
         page.pre(module["__doc__"].strip())
     page.heading("Results")
-    text = _script_table(module, data)
+    text = script_table(module, data)
     if text:
         page.raw(markdown_table(text))
     else:
@@ -357,62 +358,11 @@ def _cell(value: object) -> str:
     return "" if value is None else str(value)
 
 
-def _bench_module(name: str) -> dict | None:
-    """The globals of bench/<name>.py where it can be found, else ``None``."""
-    import runpy
-
-    from loopfit.benchmarking import find_bench_script
-
-    try:
-        script = find_bench_script(name)
-    except FileNotFoundError:
-        return None
-    return runpy.run_path(str(script), run_name="loopfit_bench_report")
-
-
-def _bench_function(module: dict | None, name: str) -> Any:
-    """``name`` from the script, or from :mod:`loopfit.nfq_tables` for the scripts that run
-    its iterative-table protocol (they import its ``main``)."""
-    if module is None:
-        return None
-    if callable(module.get(name)):
-        return module[name]
-    from loopfit import nfq_tables
-
-    if module.get("main") is nfq_tables.main:
-        return getattr(nfq_tables, name, None)
-    return None
-
-
-def _script_table(module: dict | None, data: dict) -> str | None:
-    """The benchmark script's own Markdown table of ``data``, where it takes these results.
-
-    The scripts' ``table`` functions take the whole results or their list of trials, some
-    with a second argument (the published rows, the episode count).
-    """
-    function = _bench_function(module, "table")
-    if function is None:
-        return None
-    firsts = [data, data.get("per_trial"), data.get("trials"), data.get("rows")]
-    seconds = [(), (data.get("paper"),), (data.get("episodes"),), (data,)]
-    for first in firsts:
-        for rest in seconds:
-            if first is None or any(r is None for r in rest):
-                continue
-            try:
-                text = function(first, *rest)
-            except Exception:  # a table of another shape: try the next arguments
-                continue
-            if isinstance(text, str) and "|" in text:
-                return text
-    return None
-
-
 def _published_figure(module: dict | None, data: dict, folder: Path, name: str) -> Path | None:
     """The bench script's ``published_comparison(results)`` rows as a figure, if it has one."""
     from loopfit.report.plots import plot_benchmark_vs_published
 
-    function = _bench_function(module, "published_comparison")
+    function = bench_function(module, "published_comparison")
     if function is None:
         return None
     rows, ylabel = function(data)
