@@ -112,3 +112,20 @@ def test_bench_list_and_run_on_the_command_line(monkeypatch, tmp_path):
     assert bad.exit_code == 2 and "integer" in bad.output
     bad = runner.invoke(app, ["bench", "run"])
     assert bad.exit_code == 2 and "bench list" in bad.output
+
+
+QUICK = [p for p in PROTOCOLS if p.quick]
+
+
+@pytest.mark.parametrize("p", QUICK, ids=lambda p: p.name)
+def test_every_protocol_runs_in_its_quick_form(p, tmp_path, monkeypatch):
+    """`loopfit bench run NAME --quick` end to end, in this process, on one worker."""
+    monkeypatch.delenv("LOOPFIT_EXECUTOR", raising=False)
+    monkeypatch.chdir(tmp_path)  # anything a script writes beside --out stays here
+    args = ["bench", "run", p.name, "--quick", "--out", str(tmp_path / "out")]
+    if p.workers:
+        args += ["--workers", "1"]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output + repr(result.exception)
+    written = [f for f in tmp_path.rglob("*") if f.is_file() and f.suffix in (".json", ".csv")]
+    assert written, f"{p.name} --quick wrote no results"
