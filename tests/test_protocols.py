@@ -129,3 +129,32 @@ def test_every_protocol_runs_in_its_quick_form(p, tmp_path, monkeypatch):
     assert result.exit_code == 0, result.output + repr(result.exception)
     written = [f for f in tmp_path.rglob("*") if f.is_file() and f.suffix in (".json", ".csv")]
     assert written, f"{p.name} --quick wrote no results"
+
+
+def test_a_resumed_benchmark_gives_the_table_of_one_run_straight(tmp_path, monkeypatch):
+    """Interrupted after its first trial and run again, a benchmark runs only the missing
+    trial and tabulates exactly what one uninterrupted run does."""
+    from loopfit.bench_tables import results_table
+
+    monkeypatch.chdir(tmp_path)
+    base = ["bench", "run", "nfq-mountaincar", "--workers", "1", "--episodes", "3"]
+    straight, resumed = tmp_path / "straight", tmp_path / "resumed"
+    assert runner.invoke(app, [*base, "--trials", "2", "--out", str(straight)]).exit_code == 0
+    assert runner.invoke(app, [*base, "--trials", "1", "--out", str(resumed)]).exit_code == 0
+    first = (resumed / "trial-000" / "summary.json").read_text()
+    assert not (resumed / "trial-001").exists()
+    assert runner.invoke(app, [*base, "--trials", "2", "--out", str(resumed)]).exit_code == 0
+    assert (resumed / "trial-000" / "summary.json").read_text() == first  # not rerun
+    table = results_table(straight / "results.json")
+    assert table == results_table(resumed / "results.json") and "loopfit" in table
+
+    def learned(folder):  # what each trial learned, without its wall time and machine
+        import json
+
+        out = []
+        for k in (0, 1):
+            summary = json.loads((folder / f"trial-00{k}" / "summary.json").read_text())
+            out.append({key: summary[key] for key in ("episodes", "cycles_total", "best")})
+        return out
+
+    assert learned(straight) == learned(resumed)
