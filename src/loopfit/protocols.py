@@ -139,6 +139,12 @@ PROTOCOLS: tuple[Protocol, ...] = (
         workers=False,
     ),
     Protocol(
+        "scaling",
+        "issue 8 (the same benchmark on 1 and 2 workers)",
+        "wall time and per-trial time of one protocol with 1, 2, ... worker processes",
+        workers=False,
+    ),
+    Protocol(
         "report-screenshot",
         "issue 7 (headless Chromium)",
         "open a run's report.html in headless Chromium and check its images render",
