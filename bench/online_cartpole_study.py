@@ -19,6 +19,11 @@ round. Per trial:
 
 Seed 004 reports each of its agents solving the task "within 1500 episodes" without a number;
 the goal of issue 6 is NFQ needing at least ten times fewer episodes than the online learners.
+
+Peer (``--learners ...,sb3-dqn``, the optional peers extra): Stable-Baselines3's DQN with
+rl-baselines3-zoo's CartPole-v1 settings (:data:`ZOO_DQN`) on the same task through loopfit's
+Gymnasium adapter, stopped after the same number of episodes, its greedy policy tested on the
+same 1000 starts every ``--evaluate-every`` episodes; the same figures as the others.
 """
 
 from __future__ import annotations
@@ -35,7 +40,23 @@ from loopfit.benchmarking import read_json, recorded, run_parallel, write_result
 
 TASK = "cartpole-balance-200"
 ONLINE = ("sarsa", "qlearning", "rbfq")
+PEERS = ("sb3-dqn",)
 NFQ_OPTIONS = {"iterations_per_episode": 3, "nfq": {"reinitialise": True}}
+ZOO_DQN = {
+    "learning_rate": 2.3e-3,
+    "batch_size": 64,
+    "buffer_size": 100_000,
+    "learning_starts": 1000,
+    "gamma": 0.99,
+    "target_update_interval": 10,
+    "train_freq": 256,
+    "gradient_steps": 128,
+    "exploration_fraction": 0.16,
+    "exploration_final_eps": 0.04,
+    "policy_kwargs": {"net_arch": [256, 256]},
+}
+"""rl-baselines3-zoo's DQN hyperparameters for CartPole-v1 (hyperparams/dqn.yml); the
+exploration fraction is of the step budget, here ``episodes x 200``."""
 
 
 def run_trial(learner: str, seed: int, episodes: int, every: int, out: str) -> dict:
@@ -47,9 +68,9 @@ def run_trial(learner: str, seed: int, episodes: int, every: int, out: str) -> d
 
 
 def _learn(learner: str, seed: int, episodes: int, every: int, run_dir: Path) -> dict:
+    if learner in PEERS:
+        return _learn_sb3_dqn(seed, episodes, every, run_dir)
     from loopfit.experiment import LearnConfig, RunDirectory, learn
-    from loopfit.loop import run_episodes
-    from loopfit.tasks import make_task
 
     base = NFQ_OPTIONS if learner == "nfq" else {"evaluate_every": every}
     config = LearnConfig.from_dict(
@@ -63,8 +84,25 @@ def _learn(learner: str, seed: int, episodes: int, every: int, run_dir: Path) ->
             if int(row["episode_cycles"]) == 200 and row["episode_failed"] == "False":
                 first_balanced = int(row["episode"])
                 break
-    task = make_task(TASK)
+    first = summary.first_success.episode if summary.first_success else None
     controller = RunDirectory(run_dir).load_controller("latest")
+    return _record(learner, seed, episodes, first_balanced, first, controller, started)
+
+
+def _record(
+    learner: str,
+    seed: int,
+    episodes: int,
+    first_balanced: int | None,
+    first_success: int | None,
+    controller,
+    started: float,
+) -> dict:
+    """A trial's figures, the final greedy policy's measured on the test starts."""
+    from loopfit.loop import run_episodes
+    from loopfit.tasks import make_task
+
+    task = make_task(TASK)
     starts = task.test_start_states()
     rollout = run_episodes(task, controller, starts, 200, record_trajectories=True)
     theta = np.rad2deg(rollout.trajectories.states[0, :, 2])
@@ -74,7 +112,7 @@ def _learn(learner: str, seed: int, episodes: int, every: int, run_dir: Path) ->
         "seed": seed,
         "episodes": episodes,
         "first_balanced": first_balanced,
-        "first_success": summary.first_success.episode if summary.first_success else None,
+        "first_success": first_success,
         "final_balanced_fraction": float(np.mean(~rollout.stats.failed)),
         "theta_range_deg": [float(theta.min()), float(theta.max())],
         "theta_range_after_50_deg": (
@@ -82,6 +120,59 @@ def _learn(learner: str, seed: int, episodes: int, every: int, run_dir: Path) ->
         ),
         "wall_s": time.perf_counter() - started,
     }
+
+
+def _learn_sb3_dqn(seed: int, episodes: int, every: int, run_dir: Path) -> dict:
+    """Stable-Baselines3 DQN for ``episodes`` episodes, tested every ``every`` episodes."""
+    from loopfit.evaluation import evaluate
+    from loopfit.peers import SB3DiscreteController, require_sb3
+    from loopfit.tasks import TaskEnv, make_task
+
+    sb3 = require_sb3()
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    task = make_task(TASK)
+    started = time.perf_counter()
+
+    class EpisodeBudget(BaseCallback):
+        """Counts episodes, records the first balanced one, tests, stops at the budget."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.episode, self.length = 0, 0
+            self.first_balanced: int | None = None
+            self.first_success: int | None = None
+
+        def _on_step(self) -> bool:
+            self.length += 1
+            if not self.locals["dones"][0]:
+                return True
+            info = self.locals["infos"][0]
+            self.episode += 1
+            if self.first_balanced is None and self.length == 200 and not info["failure"]:
+                self.first_balanced = self.episode
+            self.length = 0
+            if self.first_success is None and self.episode % every == 0:
+                policy = SB3DiscreteController(self.model, task.actions)
+                if evaluate(task, policy, stop_on_failure=True).success:
+                    self.first_success = self.episode
+            return self.episode < episodes
+
+    budget = EpisodeBudget()
+    model = sb3.DQN("MlpPolicy", TaskEnv(TASK), seed=seed, verbose=0, **ZOO_DQN)
+    model.learn(total_timesteps=episodes * 200, callback=budget)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    model.save(run_dir / "sb3-dqn.zip")
+    controller = SB3DiscreteController(model, task.actions)
+    return _record(
+        "sb3-dqn",
+        seed,
+        budget.episode,
+        budget.first_balanced,
+        budget.first_success,
+        controller,
+        started,
+    )
 
 
 def _stat(values: list) -> str:
@@ -99,7 +190,7 @@ def table(records: list[dict]) -> str:
         "pole angle range, first test start [deg] | wall time per trial [s] |",
         "|---|---|---|---|---|---|",
     ]
-    for learner in ("nfq", *ONLINE):
+    for learner in ("nfq", *ONLINE, *PEERS):
         rows = [r for r in records if r.get("learner") == learner]
         if not rows:
             continue
@@ -130,9 +221,10 @@ def main() -> None:
         args.seeds, args.episodes, args.nfq_episodes, args.evaluate_every = 2, 20, 5, 10
         args.out = args.out.with_name(args.out.name + "-quick")
     learners = [name.strip() for name in args.learners.split(",") if name.strip()]
-    unknown = set(learners) - {"nfq", *ONLINE}
+    unknown = set(learners) - {"nfq", *ONLINE, *PEERS}
     if unknown:
-        parser.error(f"unknown learners {sorted(unknown)}; valid: nfq, {', '.join(ONLINE)}")
+        valid = ", ".join(("nfq", *ONLINE, *PEERS))
+        parser.error(f"unknown learners {sorted(unknown)}; valid: {valid}")
     started = time.perf_counter()
     jobs = []
     for learner in learners:

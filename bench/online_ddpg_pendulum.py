@@ -24,7 +24,6 @@ from pathlib import Path
 import numpy as np
 
 from loopfit.benchmarking import recorded, run_parallel, write_results
-from loopfit.control.base import Controller
 
 TASK = "pendulum-swingup"
 GAMMAS = (0.99, 0.999)
@@ -68,27 +67,15 @@ def _learn(gamma: float, seed: int, episodes: int, run_dir: Path) -> dict:
     }
 
 
-class _SB3Policy(Controller):
-    """A Stable-Baselines3 model as a loopfit controller (deterministic actions)."""
-
-    def __init__(self, model) -> None:
-        self.model = model
-
-    def act(self, observations: np.ndarray) -> np.ndarray:
-        actions, _ = self.model.predict(observations.astype(np.float32), deterministic=True)
-        return np.asarray(actions, dtype=np.float64).reshape(len(observations), -1)
-
-
 def run_peer(gamma: float, seed: int, episodes: int, out: str) -> dict:
-    try:
-        import gymnasium
-        from stable_baselines3 import DDPG
-        from stable_baselines3.common.noise import NormalActionNoise
-    except ImportError as error:  # the optional peers extra
-        raise RuntimeError(
-            f"--peers needs the peers extra (pip install -e .[peers]): {error}"
-        ) from None
+    import gymnasium
+
+    from loopfit.peers import SB3Controller, require_sb3
     from loopfit.tasks import make_task
+
+    require_sb3()
+    from stable_baselines3 import DDPG
+    from stable_baselines3.common.noise import NormalActionNoise
 
     record_file = Path(out) / f"sb3-gamma{gamma}" / f"trial-{seed:03d}.json"
 
@@ -102,7 +89,7 @@ def run_peer(gamma: float, seed: int, episodes: int, out: str) -> dict:
             "who": f"Stable-Baselines3 DDPG, gamma {gamma}",
             "seed": seed,
             "episodes": episodes,
-            "final_return": _test_return(make_task(TASK), _SB3Policy(model)),
+            "final_return": _test_return(make_task(TASK), SB3Controller(model)),
             "best_return": None,
             "wall_s": time.perf_counter() - started,
         }

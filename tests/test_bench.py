@@ -161,3 +161,15 @@ def test_quadrotor_study_flies_the_three_cases_and_judges_against_the_pid():
     text = study.table([pid, better, worse_tv])
     assert text.endswith("Better than the PID on all five figures: better")
     assert "| PID |  | below (z_err(0) = -1 m) | 0.45 |" in text
+
+
+def test_sb3_dqn_peer_stops_at_the_episode_budget_and_is_tested_like_ours(tmp_path):
+    import pytest
+
+    pytest.importorskip("stable_baselines3")
+    study = _load("online_cartpole_study")
+    record = study._learn_sb3_dqn(seed=0, episodes=3, every=1, run_dir=tmp_path / "dqn")
+    assert record["learner"] == "sb3-dqn" and record["episodes"] == 3
+    assert 0.0 <= record["final_balanced_fraction"] <= 1.0
+    assert record["theta_range_deg"][0] <= record["theta_range_deg"][1]
+    assert (tmp_path / "dqn" / "sb3-dqn.zip").exists()
