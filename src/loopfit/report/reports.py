@@ -102,6 +102,8 @@ def write_run_report(
         f"run directory {run.path} - report written {_stamp()}",
     )
     page.paragraph(task.description)
+    all_starts = task.test_start_states()
+    stored = _stored_learner(run)  # loaded once: the controller and the value map share it
 
     page.heading("Result of the run")
     if run.summary.exists():
@@ -110,7 +112,7 @@ def write_run_report(
             f"{summary.episodes} episodes, {summary.cycles_total} cycles "
             f"({summary.cycles_total * task.plant.dt_s:.1f} s of interaction), "
             f"{summary.wall_s:.0f} s of wall time; policies judged on the full test set of "
-            f"{len(task.test_start_states())} starts x {task.test_cycles} cycles."
+            f"{len(all_starts)} starts x {task.test_cycles} cycles."
         )
         rows = []
         for label, rec in (("first successful", summary.first_success), ("best", summary.best)):
@@ -131,14 +133,13 @@ def write_run_report(
         page.note("summary.json is missing: the run has not finished an episode yet.")
 
     page.heading("Test statistics beside the designed controllers")
-    try:
-        which = "best" if run.best_network.exists() else "latest"
-        controllers = {f"{learner} ({which})": run.load_controller(which)}
-    except FileNotFoundError as e:
-        controllers = {}
-        page.note(str(e))
+    controllers = {}
+    if stored is None:
+        page.note(f"{run.path} holds no network yet: only the designed controllers run.")
+    else:
+        controllers[f"{learner} ({stored[1]})"] = stored[0].controller()
     controllers.update(baseline_controllers(task))
-    test_starts = task.test_start_states()[:starts]
+    test_starts = all_starts[:starts]
     cycles = min(task.test_cycles, 1000)
     comparison = compare(task, controllers, test_starts, cycles) if controllers else []
     if comparison:
@@ -180,7 +181,7 @@ def write_run_report(
     variables = map_variables(task)
     data = read_transitions(run.transitions) if run.transitions.exists() else None
     page.heading("Value function and policy")
-    learner_object = _stored_learner(run)
+    learner_object = None if stored is None else stored[0]
     if learner_object is None:
         page.note("No learned networks yet.")
     elif variables is None:
@@ -311,8 +312,9 @@ def write_benchmark_report(results: str | Path, out: str | Path | None = None) -
     return page.write(target)
 
 
-def _stored_learner(run: Any) -> Any:
-    """The run's learner holding its best (else latest) networks, or ``None`` without any."""
+def _stored_learner(run: Any) -> tuple[Any, str] | None:
+    """The run's learner holding its best (else latest) networks and which those are, or
+    ``None`` without any (the same fallback as ``RunDirectory.load_controller("best")``)."""
     config, task, cls = run.load_learner_class()
     learner = cls(task, config.learner_settings(), seed=config.seed)
     for which in ("best", "latest"):
@@ -320,7 +322,7 @@ def _stored_learner(run: Any) -> Any:
             learner.load_networks(run.load_networks(learner, which))
         except FileNotFoundError:
             continue
-        return learner
+        return learner, which
     return None
 
 
