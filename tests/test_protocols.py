@@ -158,3 +158,23 @@ def test_a_resumed_benchmark_gives_the_table_of_one_run_straight(tmp_path, monke
         return out
 
     assert learned(straight) == learned(resumed)
+
+
+def test_a_configuration_may_name_a_variant_of_the_benchmark_task(tmp_path, monkeypatch):
+    """The iterative-table protocol learns on the task the YAML names (the same test set and
+    criterion, another cost) and records which one it was."""
+    import json
+
+    monkeypatch.chdir(tmp_path)
+    config = tmp_path / "variant.yaml"
+    config.write_text("task: mountaincar-speed-limit\niterations_per_episode: 1\n")
+    out = tmp_path / "out"
+    args = ["bench", "run", "nfq-mountaincar", "--workers", "1", "--trials", "1"]
+    result = runner.invoke(
+        app, [*args, "--episodes", "2", "--config", str(config), "--out", str(out)]
+    )
+    assert result.exit_code == 0, result.output
+    results = json.loads((out / "results.json").read_text())
+    assert results["task"] == "mountaincar-speed-limit" and "task" not in results["overrides"]
+    learned = (out / "trial-000" / "config.yaml").read_text()
+    assert "task: mountaincar-speed-limit" in learned

@@ -250,6 +250,9 @@ def main(
         import yaml
 
         overrides = yaml.safe_load(args.config.read_text()) or {}
+    # a configuration may name a variant of the benchmark's task (the same test set and
+    # success criterion, another learning cost: double-cartpole-balance-tanh2, say)
+    task = overrides.pop("task", task)
     args.out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     seeds = range(args.first_seed, args.first_seed + args.trials)
@@ -264,6 +267,7 @@ def main(
 
     results = {
         "benchmark": benchmark,
+        "task": task,
         "date": time.strftime("%Y-%m-%d"),
         "trials": args.trials,
         "episodes": args.episodes,

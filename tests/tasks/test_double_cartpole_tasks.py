@@ -80,3 +80,31 @@ def test_a_quantised_lqr_catches_every_test_start(name):
     assert not rollout.stats.failed.any()
     if task.goal is not None:
         assert rollout.stats.ended_in_goal.all()
+
+
+def test_the_tanh2_variant_is_judged_like_balancing_and_costs_a_human_computes():
+    """Same plant, starts, working set and test length as double-cartpole-balance; the cost
+    is 0.01 x the mean tanh^2 term of x (mu 0.1 m) and both angles (mu 0.05 rad)."""
+    base, shaped = make_task("double-cartpole-balance"), make_task("double-cartpole-balance-tanh2")
+    assert shaped.working == base.working and shaped.test_starts == base.test_starts
+    assert (shaped.test_cycles, shaped.train_cycles, shaped.gamma) == (3000, 200, 0.98)
+    np.testing.assert_allclose(shaped.test_start_states(), base.test_start_states())
+    states = np.array([[0.1, 9.0, 0.05, 9.0, 0.0, 9.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    # at an error of mu a term is 0.95 (by the definition of w); velocities are not costed
+    np.testing.assert_allclose(shaped.cost(states, None, states, None), [0.01 * 1.9 / 3, 0.0])
+    assert base.cost(states, None, states, None).tolist() == [0.0, 0.0]
+
+
+def test_tanh2_cost_vectors_must_match_and_be_valid():
+    from loopfit.tasks.costs import Tanh2Cost
+
+    with pytest.raises(ValueError, match="same number of entries"):
+        Tanh2Cost(index=(0, 2), mu=(0.1, 0.05, 0.05))
+    with pytest.raises(ValueError, match="mu must be positive"):
+        Tanh2Cost(index=(0, 2), mu=(0.1, -1.0))
+    with pytest.raises(ValueError, match="index must be state indices"):
+        Tanh2Cost(index=(0, -2), mu=0.1)
+    cost = Tanh2Cost(index=(0, 1), mu=0.5, target=(1.0, 0.0))  # one mu for both variables
+    np.testing.assert_allclose(
+        cost(np.array([[1.0, 0.0], [1.5, 0.5]]), None, None, None), [0.0, 0.0095]
+    )

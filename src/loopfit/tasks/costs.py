@@ -110,30 +110,47 @@ class Tanh2Cost:
     and is zero only at the target, so it may need slight discounting. Seed 000 uses it for the
     magnetic levitation with x^e = (-, -, -, 0), mu = (0, 0, 0, 0.002), C = 0.01: only the error
     e (``index`` 3) is costed.
+
+    Seed 000 writes x^e and mu as vectors over the state: give ``index``, ``mu`` (and
+    ``target``) as tuples of equal length to cost several variables; the cost is then the
+    *mean* of their tanh^2 terms times C, so it stays within [0, C] whatever their number
+    (``double-cartpole-balance-tanh2`` costs x, theta1 and theta2 this way).
     """
 
-    index: int
-    mu: float
+    index: int | tuple[int, ...]
+    mu: float | tuple[float, ...]
     scale: float = 0.01
-    target: float = 0.0
+    target: float | tuple[float, ...] = 0.0
 
     def __post_init__(self) -> None:
-        if not isinstance(self.index, int) or self.index < 0:
-            raise ValueError(f"Tanh2Cost.index must be a state index >= 0, got {self.index!r}")
-        if not (np.isfinite(self.mu) and self.mu > 0):
-            raise ValueError(f"Tanh2Cost.mu must be a positive number, got {self.mu!r}")
+        indices = self.index if isinstance(self.index, tuple) else (self.index,)
+        if not indices or not all(isinstance(i, int) and i >= 0 for i in indices):
+            raise ValueError(f"Tanh2Cost.index must be state indices >= 0, got {self.index!r}")
+        mus = self.mu if isinstance(self.mu, tuple) else (self.mu,) * len(indices)
+        targets = self.target if isinstance(self.target, tuple) else (self.target,) * len(indices)
+        if len(mus) != len(indices) or len(targets) != len(indices):
+            raise ValueError(
+                f"Tanh2Cost: index {self.index!r}, mu {self.mu!r} and target {self.target!r} "
+                "must have the same number of entries"
+            )
+        if not all(np.isfinite(m) and m > 0 for m in mus):
+            raise ValueError(f"Tanh2Cost.mu must be positive numbers, got {self.mu!r}")
         if not (np.isfinite(self.scale) and self.scale > 0):
             raise ValueError(f"Tanh2Cost.scale must be a positive number, got {self.scale!r}")
-        if not np.isfinite(self.target):
+        if not all(np.isfinite(t) for t in targets):
             raise ValueError(f"Tanh2Cost.target must be finite, got {self.target!r}")
+        object.__setattr__(self, "_terms", (indices, np.asarray(mus), np.asarray(targets)))
 
     @property
-    def width(self) -> float:
-        """w = artanh(sqrt(0.95)) / mu."""
-        return float(np.arctanh(np.sqrt(0.95)) / self.mu)
+    def width(self) -> float | np.ndarray:
+        """w = artanh(sqrt(0.95)) / mu (one per costed variable when ``mu`` is a tuple)."""
+        width = np.arctanh(np.sqrt(0.95)) / self._terms[1]
+        return width if isinstance(self.mu, tuple) else float(width[0])
 
     def __call__(
         self, state: np.ndarray, action: np.ndarray, next_state: np.ndarray, goal: Box | None
     ) -> np.ndarray:
-        error = np.abs(np.asarray(state)[:, self.index] - self.target)
-        return self.scale * np.tanh(error * self.width) ** 2
+        indices, mus, targets = self._terms
+        error = np.abs(np.asarray(state)[:, list(indices)] - targets)
+        width = np.arctanh(np.sqrt(0.95)) / mus
+        return self.scale * np.mean(np.tanh(error * width) ** 2, axis=1)

@@ -20,11 +20,13 @@ with its defaults (CLS^2 ``CartDoublePole`` masses and lengths, dt 0.02 s, Quans
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from loopfit.plants.double_cartpole import DoubleCartPole
 from loopfit.tasks.base import Task
-from loopfit.tasks.costs import AvoidanceCost, MinimumTimeCost
+from loopfit.tasks.costs import AvoidanceCost, MinimumTimeCost, Tanh2Cost
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
 
@@ -72,6 +74,28 @@ def double_cartpole_balance() -> Task:
         cost=AvoidanceCost(),
         gamma=0.98,
         input_bounds=Box((-VOLTAGE_MAX_V,), (VOLTAGE_MAX_V,)),
+    )
+
+
+@register_task("double-cartpole-balance-tanh2")
+def double_cartpole_balance_tanh2() -> Task:
+    """``double-cartpole-balance`` with seed 000's tanh^2 cost on x, theta1 and theta2.
+
+    The same plant, starts, working set, training and test lengths and success criterion (no
+    start leaves the working set in 3000 cycles), so a policy learned here is judged exactly as
+    on ``double-cartpole-balance``; only the learner's cost differs: c(s) = 0.01 * mean of
+    tanh^2(|s_i| w_i) over x (mu = 0.1 m) and both pole angles (mu = 0.05 rad), failure C- = 1.
+    The avoidance cost is zero everywhere inside the working set, so NFQCA's critic is flat
+    there and gives the actor no direction; the smooth cost pulls the cart and the poles to the
+    centre (pilot, seed 0: NFQCA balanced all 1000 test starts for 60 s from episode 121, where
+    the avoidance cost had none within 385; docs/benchmarks.md).
+    """
+    base = double_cartpole_balance()
+    return replace(
+        base,
+        name="double-cartpole-balance-tanh2",
+        description="keep both poles within 0.25 rad and the cart within 0.3 m, tanh^2 cost",
+        cost=Tanh2Cost(index=(0, 2, 4), mu=(0.1, 0.05, 0.05), scale=0.01),
     )
 
 
