@@ -85,3 +85,10 @@ def test_learn_passes_the_discount_of_gamma_to_the_learner(tmp_path, monkeypatch
     result = runner.invoke(app, [*args, "--gamma", "0.5", "--out", str(tmp_path / "r")])
     assert result.exit_code == 0, result.output
     assert seen == [0.5]
+
+
+def test_peers_lists_the_separate_environments_and_refuses_unknown_ones(tmp_path):
+    result = runner.invoke(app, ["peers", "--root", str(tmp_path)])
+    assert result.exit_code == 0 and "d3rlpy" in result.output and "not built" in result.output
+    bad = runner.invoke(app, ["peers", "--install", "sb4", "--root", str(tmp_path)])
+    assert bad.exit_code == 2 and "known: d3rlpy, mushroom" in bad.output

@@ -620,6 +620,38 @@ def tune_command(
         console.print(f"best setting: {out / 'best.yaml'} (value {result.best_value:.1f})")
 
 
+@app.command("peers")
+def peers_command(
+    install: Annotated[
+        list[str] | None,
+        typer.Option("--install", help="build this peer's environment (repeatable): d3rlpy, ..."),
+    ] = None,
+    root: Annotated[Path, typer.Option(help="where the peer environments live")] = Path(
+        ".venv-peers"
+    ),
+) -> None:
+    """List the peers that run in environments of their own, or build them (--install)."""
+    from loopfit.peer_env import PEER_ENVIRONMENTS, peer_environment
+
+    for name in install or []:
+        try:
+            env = peer_environment(name)
+        except ValueError as e:
+            _fail(str(e))
+        console.print(f"building {env.path(root)} (pip, several minutes the first time) ...")
+        try:
+            console.print(f"ready: {env.ensure(root)}")
+        except (RuntimeError, OSError) as e:
+            _fail(str(e))
+    table = Table(title=f"peer environments under {root}")
+    for column in ("peer", "installs", "state"):
+        table.add_column(column)
+    for name, env in PEER_ENVIRONMENTS.items():
+        installs = "; ".join(" ".join(step) for step in env.steps)
+        table.add_row(name, installs, "ready" if env.is_ready(root) else "not built")
+    console.print(table)
+
+
 def main() -> None:
     app()
 

@@ -69,6 +69,17 @@ PROTOCOLS: tuple[Protocol, ...] = (
         "maglev regulator with NFQCA, episodes to a good controller, beside a scheduled LQR",
     ),
     Protocol(
+        "peers-pole-balancing",
+        "NFQ 2005 Table 1 datasets; d3rlpy 2.8.1 NFQ and DQN (peers)",
+        "Table 1's random-episode datasets fitted by loopfit NFQ and d3rlpy, tested alike",
+        trials_option="--repetitions",
+    ),
+    Protocol(
+        "peers-mountaincar",
+        "NFQ 2005 Table 2; MushroomRL 1.10.2 FQI with extra trees (peer)",
+        "the iterative mountain car with loopfit NFQ and MushroomRL's FQI, one run",
+    ),
+    Protocol(
         "nfq-double-cartpole",
         "seed 000 (double cart-pole, NFQ and NFQCA)",
         "double cart-pole balancing, episodes until it balances",
