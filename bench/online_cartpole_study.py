@@ -125,40 +125,25 @@ def _record(
 def _learn_sb3_dqn(seed: int, episodes: int, every: int, run_dir: Path) -> dict:
     """Stable-Baselines3 DQN for ``episodes`` episodes, tested every ``every`` episodes."""
     from loopfit.evaluation import evaluate
-    from loopfit.peers import SB3DiscreteController, require_sb3
+    from loopfit.peers import SB3DiscreteController, episode_budget, require_sb3
     from loopfit.tasks import TaskEnv, make_task
 
     sb3 = require_sb3()
-    from stable_baselines3.common.callbacks import BaseCallback
-
     task = make_task(TASK)
     started = time.perf_counter()
+    seen = {"episodes": 0, "first_balanced": None, "first_success": None}
 
-    class EpisodeBudget(BaseCallback):
-        """Counts episodes, records the first balanced one, tests, stops at the budget."""
+    def on_episode(episode: int, length: int, info: dict) -> None:
+        """Records the first balanced episode; tests the greedy policy every ``every``."""
+        seen["episodes"] = episode
+        if seen["first_balanced"] is None and length == 200 and not info["failure"]:
+            seen["first_balanced"] = episode
+        if seen["first_success"] is None and episode % every == 0:
+            policy = SB3DiscreteController(model, task.actions)
+            if evaluate(task, policy, stop_on_failure=True).success:
+                seen["first_success"] = episode
 
-        def __init__(self) -> None:
-            super().__init__()
-            self.episode, self.length = 0, 0
-            self.first_balanced: int | None = None
-            self.first_success: int | None = None
-
-        def _on_step(self) -> bool:
-            self.length += 1
-            if not self.locals["dones"][0]:
-                return True
-            info = self.locals["infos"][0]
-            self.episode += 1
-            if self.first_balanced is None and self.length == 200 and not info["failure"]:
-                self.first_balanced = self.episode
-            self.length = 0
-            if self.first_success is None and self.episode % every == 0:
-                policy = SB3DiscreteController(self.model, task.actions)
-                if evaluate(task, policy, stop_on_failure=True).success:
-                    self.first_success = self.episode
-            return self.episode < episodes
-
-    budget = EpisodeBudget()
+    budget = episode_budget(episodes, on_episode)
     model = sb3.DQN("MlpPolicy", TaskEnv(TASK), seed=seed, verbose=0, **ZOO_DQN)
     model.learn(total_timesteps=episodes * 200, callback=budget)
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -167,9 +152,9 @@ def _learn_sb3_dqn(seed: int, episodes: int, every: int, run_dir: Path) -> dict:
     return _record(
         "sb3-dqn",
         seed,
-        budget.episode,
-        budget.first_balanced,
-        budget.first_success,
+        seen["episodes"],
+        seen["first_balanced"],
+        seen["first_success"],
         controller,
         started,
     )

@@ -10,7 +10,9 @@ tested on the task's test starts; the figure is the mean return (= -mean cost pe
 after the last episode and its best over the run. With ``--peers``, Stable-Baselines3's DDPG
 (its defaults, Gaussian action noise 0.1) learns on Gymnasium's Pendulum-v1 for the same
 number of steps and its deterministic policy is tested on the same starts through loopfit's
-loop. Published: the SB3 zoo reaches about -150 after 20k steps; seed 001 reports a swing-up
+loop; ``--peers ddpg,td3,sac`` adds SB3's TD3 (Gaussian noise 0.1) and SAC (its own
+stochastic policy), each at its defaults, at the gammas of ``--peer-gammas``.
+Published: the SB3 zoo reaches about -150 after 20k steps; seed 001 reports a swing-up
 before 200 episodes, better with gamma 0.999.
 """
 
@@ -67,26 +69,34 @@ def _learn(gamma: float, seed: int, episodes: int, run_dir: Path) -> dict:
     }
 
 
-def run_peer(gamma: float, seed: int, episodes: int, out: str) -> dict:
+def run_peer(algorithm: str, gamma: float, seed: int, episodes: int, out: str) -> dict:
+    """Stable-Baselines3's ``algorithm`` (ddpg, td3, sac) on Pendulum-v1, same steps, tested."""
     import gymnasium
 
-    from loopfit.peers import SB3Controller, require_sb3
+    from loopfit.peers import SB3Controller, sb3_continuous
     from loopfit.tasks import make_task
 
-    require_sb3()
-    from stable_baselines3 import DDPG
+    learner = sb3_continuous(algorithm)
     from stable_baselines3.common.noise import NormalActionNoise
 
-    record_file = Path(out) / f"sb3-gamma{gamma}" / f"trial-{seed:03d}.json"
+    folder = "sb3" if algorithm == "ddpg" else f"sb3-{algorithm}"  # DDPG's first records
+    record_file = Path(out) / f"{folder}-gamma{gamma}" / f"trial-{seed:03d}.json"
+
+    # Gaussian exploration 0.1 for the deterministic policies (the zoo's setting); SAC explores
+    # through its own stochastic policy
+    noise = (
+        {}
+        if algorithm == "sac"
+        else {"action_noise": NormalActionNoise(np.zeros(1), 0.1 * np.ones(1))}
+    )
 
     def train_and_test() -> dict:
         started = time.perf_counter()
         env = gymnasium.make("Pendulum-v1")
-        noise = NormalActionNoise(np.zeros(1), 0.1 * np.ones(1))
-        model = DDPG("MlpPolicy", env, gamma=gamma, action_noise=noise, seed=seed, verbose=0)
+        model = learner("MlpPolicy", env, gamma=gamma, seed=seed, verbose=0, **noise)
         model.learn(total_timesteps=episodes * 200)
         return {
-            "who": f"Stable-Baselines3 DDPG, gamma {gamma}",
+            "who": f"Stable-Baselines3 {algorithm.upper()}, gamma {gamma}",
             "seed": seed,
             "episodes": episodes,
             "final_return": _test_return(make_task(TASK), SB3Controller(model)),
@@ -98,7 +108,9 @@ def run_peer(gamma: float, seed: int, episodes: int, out: str) -> dict:
 
 
 def _run(kind: str, gamma: float, seed: int, episodes: int, out: str) -> dict:
-    return (run_peer if kind == "sb3" else run_ours)(gamma, seed, episodes, out)
+    if kind == "loopfit":
+        return run_ours(gamma, seed, episodes, out)
+    return run_peer(kind.removeprefix("sb3-"), gamma, seed, episodes, out)
 
 
 def table(records: list[dict]) -> str:
@@ -146,18 +158,36 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--peers", action="store_true", help="also Stable-Baselines3's DDPG")
+    parser.add_argument(
+        "--peers",
+        nargs="?",
+        const="ddpg",
+        default="",
+        help="also Stable-Baselines3's learners: ddpg (bare --peers), or e.g. ddpg,td3,sac",
+    )
+    parser.add_argument(
+        "--peer-gammas", default=",".join(map(str, GAMMAS)), help="gammas the peers run at"
+    )
     parser.add_argument("--out", type=Path, default=Path("bench/results/online-ddpg-pendulum"))
     parser.add_argument("--quick", action="store_true", help="1 seed, 3 episodes")
     args = parser.parse_args()
     if args.quick:
         args.seeds, args.episodes = 1, 3
         args.out = args.out.with_name(args.out.name + "-quick")
-    kinds = ["loopfit", "sb3"] if args.peers else ["loopfit"]
+    from loopfit.peers import SB3_CONTINUOUS
+
+    peers = [p for p in args.peers.split(",") if p]
+    if set(peers) - set(SB3_CONTINUOUS):
+        parser.error(f"--peers takes {', '.join(SB3_CONTINUOUS)}, got {args.peers!r}")
+    peer_gammas = [float(g) for g in args.peer_gammas.split(",") if g]
     jobs = [
-        ((kind, gamma, seed), (kind, gamma, seed, args.episodes, str(args.out)))
-        for kind in kinds
+        (("loopfit", gamma, seed), ("loopfit", gamma, seed, args.episodes, str(args.out)))
         for gamma in GAMMAS
+        for seed in range(args.seeds)
+    ] + [
+        ((f"sb3-{p}", gamma, seed), (f"sb3-{p}", gamma, seed, args.episodes, str(args.out)))
+        for p in peers
+        for gamma in peer_gammas
         for seed in range(args.seeds)
     ]
     started = time.perf_counter()

@@ -35,10 +35,14 @@ import dataclasses
 import os
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from loopfit.benchmarking import read_json, recorded, run_parallel, write_results
+
+if TYPE_CHECKING:
+    from loopfit.control.base import Controller
 
 CASES = ("below (z_err(0) = -1 m)", "at the set-point (z_err(0) = 0)", "above (z_err(0) = +1 m)")
 FIGURES = (
@@ -78,14 +82,27 @@ LEARNERS: dict[str, tuple[str, dict]] = {
 }
 
 
+PEERS: dict[str, str] = {
+    "SB3 DDPG R4": "quadrotor-altitude-r4",
+    "SB3 TD3 R4": "quadrotor-altitude-r4",
+    "SB3 SAC R4": "quadrotor-altitude-r4",
+}
+"""Stable-Baselines3's learners (the optional peers extra, ``--learners ...,SB3 SAC R4``) on
+R4, the cost on which loopfit's DDPG came closest (docs/benchmarks.md): their defaults, the
+task's gamma 0.99999 as loopfit's DDPG, Gaussian exploration 0.1 of the input range for
+DDPG and TD3, the same episode budget; the greedy policy is tested after every episode and the
+best successful one kept, as for loopfit's learners."""
+
+
 def train(label: str, seed: int, episodes: int, out: str) -> dict:
     """Train one learner (its run directory under ``out``); a finished record is reused."""
     slug = label.lower().replace(" ", "-")
     run_dir = Path(out) / slug / f"trial-{seed:03d}"
+    learn = _train_sb3 if label in PEERS else _train
     return recorded(
         run_dir.parent / f"trial-{seed:03d}.json",
         episodes,
-        lambda: _train(label, seed, episodes, run_dir),
+        lambda: learn(label, seed, episodes, run_dir),
     )
 
 
@@ -109,6 +126,66 @@ def _train(label: str, seed: int, episodes: int, run_dir: Path) -> dict:
         "cycles": summary.cycles_total,
         "wall_s": time.perf_counter() - started,
     }
+
+
+def _train_sb3(label: str, seed: int, episodes: int, run_dir: Path) -> dict:
+    from stable_baselines3.common.noise import NormalActionNoise
+
+    from loopfit.evaluation import evaluate
+    from loopfit.peers import SB3Controller, episode_budget, sb3_continuous
+    from loopfit.tasks import TaskEnv, make_task
+
+    algorithm = label.split()[1].lower()
+    task = make_task(PEERS[label])
+    started = time.perf_counter()
+    env = TaskEnv(task, continuous=True)
+    span = np.asarray(task.input_bounds.high) - np.asarray(task.input_bounds.low)
+    noise = (
+        {}
+        if algorithm == "sac"
+        else {"action_noise": NormalActionNoise(np.zeros(len(span)), 0.1 * span)}
+    )
+    model = sb3_continuous(algorithm)(
+        "MlpPolicy", env, gamma=task.gamma, seed=seed, verbose=0, **noise
+    )
+    run_dir.mkdir(parents=True, exist_ok=True)
+    best: dict = {}
+
+    def on_episode(episode: int, length: int, info: dict) -> None:
+        ev = evaluate(task, SB3Controller(model))
+        if ev.success and ev.mean_cost < best.get("cost", np.inf):
+            best.update(cost=float(ev.mean_cost), episode=episode)
+            model.save(run_dir / "best.zip")
+
+    budget = episode_budget(episodes, on_episode)
+    model.learn(total_timesteps=episodes * task.train_cycles, callback=budget)
+    model.save(run_dir / "latest.zip")
+    return {
+        "policy": "best" if best else "latest",
+        "best_episode": best.get("episode"),
+        "label": label,
+        "task": task.name,
+        "seed": seed,
+        "episodes": episodes,
+        "run_dir": str(run_dir),
+        "sb3": algorithm,
+        "cycles": budget.steps,
+        "wall_s": time.perf_counter() - started,
+    }
+
+
+def _controller(record: dict) -> Controller:
+    """The trained policy of a record: loopfit's from its run directory, a peer's from SB3."""
+    if record.get("sb3"):
+        from loopfit.peers import SB3Controller, sb3_continuous
+
+        model = sb3_continuous(record["sb3"]).load(
+            Path(record["run_dir"]) / f"{record['policy']}.zip"
+        )
+        return SB3Controller(model)
+    from loopfit.experiment import RunDirectory
+
+    return RunDirectory(record["run_dir"]).load_controller(record["policy"])
 
 
 def fly_cases(label: str, task_name: str, controller) -> tuple[dict, object]:
@@ -135,7 +212,6 @@ def fly_cases(label: str, task_name: str, controller) -> tuple[dict, object]:
 def evaluate_all(trained: list[dict], out: Path) -> list[dict]:
     """Every trained policy and the GA-tuned PID on the three cases; overlay plots per case."""
     from loopfit.control.presets import pid_preset
-    from loopfit.experiment import RunDirectory
     from loopfit.report.plots import plot_comparison
     from loopfit.tasks import make_task
 
@@ -143,8 +219,9 @@ def evaluate_all(trained: list[dict], out: Path) -> list[dict]:
     rows, overlays = [], {}
     pid_cases, overlays["PID (GA-tuned)"] = fly_cases("PID (GA-tuned)", base.name, pid_preset(base))
     rows.append({"label": "PID (GA-tuned)", "episodes": None, "cases": pid_cases})
-    for record in sorted(trained, key=lambda r: list(LEARNERS).index(r["label"])):
-        controller = RunDirectory(record["run_dir"]).load_controller(record["policy"])
+    order = [*LEARNERS, *PEERS]
+    for record in sorted(trained, key=lambda r: order.index(r["label"])):
+        controller = _controller(record)
         cases, overlays[record["label"]] = fly_cases(record["label"], record["task"], controller)
         rows.append(
             {
@@ -221,9 +298,9 @@ def main() -> None:
         print(table(read_json(args.out / "results.json")["trials"]))
         return
     labels = [name.strip() for name in args.learners.split(",") if name.strip()]
-    unknown = sorted(set(labels) - set(LEARNERS))
+    unknown = sorted(set(labels) - set(LEARNERS) - set(PEERS))
     if unknown:
-        raise SystemExit(f"unknown learners {unknown}; valid: {', '.join(LEARNERS)}")
+        raise SystemExit(f"unknown learners {unknown}; valid: {', '.join([*LEARNERS, *PEERS])}")
     started = time.perf_counter()
     jobs = [(label, (label, args.seed, args.episodes, str(args.out))) for label in labels]
     trained = run_parallel(train, jobs, args.workers)

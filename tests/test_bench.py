@@ -173,3 +173,30 @@ def test_sb3_dqn_peer_stops_at_the_episode_budget_and_is_tested_like_ours(tmp_pa
     assert 0.0 <= record["final_balanced_fraction"] <= 1.0
     assert record["theta_range_deg"][0] <= record["theta_range_deg"][1]
     assert (tmp_path / "dqn" / "sb3-dqn.zip").exists()
+
+
+def test_sb3_continuous_peers_keep_the_episode_budget_and_their_best_policy(tmp_path):
+    """TD3 on the quadrotor stops after the budget in episodes, keeps a policy loopfit can
+    fly on seed 001's cases; the shared episode counter can also stop training early."""
+    import pytest
+
+    pytest.importorskip("stable_baselines3")
+    from loopfit.peers import SB3_CONTINUOUS, episode_budget, sb3_continuous
+    from loopfit.tasks import TaskEnv
+
+    study = _load("quadrotor_study")
+    record = study._train_sb3("SB3 TD3 R4", seed=0, episodes=2, run_dir=tmp_path / "td3")
+    assert record["episodes"] == 2 and record["sb3"] == "td3" and record["cycles"] >= 2
+    controller = study._controller(record)
+    cases, _ = study.fly_cases("SB3 TD3 R4", record["task"], controller)
+    assert set(cases) == set(study.CASES)
+
+    seen = []
+    stop_after_two = episode_budget(5, lambda e, n, info: seen.append((e, n)) or e < 2)
+    env = TaskEnv("pendulum-swingup", continuous=True, max_episode_steps=20)
+    model = sb3_continuous("ddpg")("MlpPolicy", env, learning_starts=10, seed=0)
+    model.learn(total_timesteps=5 * 20, callback=stop_after_two)
+    assert [e for e, _ in seen] == [1, 2] and all(n == 20 for _, n in seen)
+    assert SB3_CONTINUOUS == ("ddpg", "td3", "sac")
+    with pytest.raises(ValueError, match="valid: ddpg, td3, sac"):
+        sb3_continuous("ppo2")
