@@ -78,19 +78,44 @@ def _learn(label: str, seed: int, episodes: int, run_dir: Path) -> dict:
     }
 
 
+def compact(record: dict) -> dict:
+    """A trial's record for results.json: the mean return per window of ``WINDOW`` episodes
+    instead of every episode's (10,000 numbers per trial; the run directory keeps them)."""
+    if "returns" not in record:
+        return record
+    returns = record["returns"]
+    windows = [float(np.mean(returns[i : i + WINDOW])) for i in range(0, len(returns), WINDOW)]
+    rest = {k: v for k, v in record.items() if k != "returns"}
+    return {**rest, "window": WINDOW, "window_returns": windows}
+
+
+def _window_means(record: dict, start: int) -> float | None:
+    if "window_returns" in record:
+        index = start // record["window"]
+        windows = record["window_returns"]
+        return windows[index] if index < len(windows) else None
+    chunk = record["returns"][start : start + WINDOW]
+    return float(np.mean(chunk)) if chunk else None
+
+
 def table(records: list[dict], episodes: int) -> str:
-    """Mean training return per window of episodes, one column per schedule."""
+    """Mean training return per window of episodes (mean over seeds), one column per
+    schedule; the seeds' count in the header."""
     labels = [label for label in SCHEDULES if any(r["schedule"] == label for r in records)]
     windows = range(0, episodes, max(1, min(WINDOW, episodes)))
     lines = [
-        "| episodes | " + " | ".join(labels) + " |",
+        "| episodes | "
+        + " | ".join(
+            f"{label} (seeds: {sum(r['schedule'] == label for r in records)})" for label in labels
+        )
+        + " |",
         "|---|" + "---|" * len(labels),
     ]
     for start in windows:
         cells = []
         for label in labels:
-            runs = [r["returns"][start : start + WINDOW] for r in records if r["schedule"] == label]
-            cells.append(f"{np.mean([np.mean(x) for x in runs if x]):.1f}")
+            means = [_window_means(r, start) for r in records if r["schedule"] == label]
+            cells.append(f"{np.mean([m for m in means if m is not None]):.1f}")
         lines.append(f"| {start + 1}-{min(start + WINDOW, episodes)} | " + " | ".join(cells) + " |")
     last = []
     for label in labels:
@@ -127,7 +152,8 @@ def main() -> None:
     else:
         records = run_parallel(run_trial, jobs, args.workers)
     settings = {"seeds": args.seeds, "episodes": args.episodes, "workers": args.workers}
-    trials = write_results(args.out, "online-taxi", settings, records, started, keep_trials=False)
+    compacted = [compact(r) for r in records]
+    trials = write_results(args.out, "online-taxi", settings, compacted, started)
     print(table(trials, args.episodes))
 
 

@@ -30,6 +30,29 @@ CASES = {
 }
 
 
+def table(results: dict) -> str:
+    """The GA's result per task as Markdown: the gains per loop (K_P, K_I, K_D), the fitness
+    (mean squared error of the controlled variable) before and after, the cases, the time."""
+    lines = [
+        "| task | controlled variable | gains (K_P, K_I, K_D) per loop | fitness: first generation "
+        "-> best | cases x cycles | wall time [s] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, r in results["tasks"].items():
+        gains = "; ".join("(" + ", ".join(f"{g:.4g}" for g in loop) + ")" for loop in r["gains"])
+        lines.append(
+            f"| {name} | {r['variable']} | {gains} | {r['fitness_first_generation']:.4g} -> "
+            f"{r['fitness']:.4g} | {r['cases']} x {r['cycles']} | {r['wall_s']:.0f} |"
+        )
+    ga = results["ga"]
+    lines += [
+        "",
+        f"(GA population {ga['population']}, {ga['generations']} generations, seed "
+        f"{results['seed']}; {results['date']})",
+    ]
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="population 10, 5 generations")

@@ -100,6 +100,29 @@ def evaluation_timing(repeats: int) -> dict:
     return {"starts": task.n_test_starts, "cycles": task.test_cycles, "seconds": min(times)}
 
 
+def table(result: dict) -> str:
+    """The stored timings as Markdown: one row per network and pattern count, then the
+    evaluation of one policy on the full test set."""
+    lines = [
+        "| network | patterns | loopfit [s] | eager PyTorch [s] | speed-up |",
+        "|---|---|---|---|---|",
+    ]
+    for r in result["fit"]:
+        lines.append(
+            f"| {r['network']} | {r['patterns']:,} | {r['loopfit_s']:.3f} | "
+            f"{r['eager_pytorch_s']:.3f} | {r['speedup']:.1f}x |"
+        )
+    ev = result["evaluation"]
+    epochs = sorted({r["epochs"] for r in result["fit"]})
+    lines += [
+        "",
+        f"({', '.join(map(str, epochs))} Rprop epochs per fit; evaluation of one policy, "
+        f"{ev['starts']} starts x {ev['cycles']} cycles: {ev['seconds']:.2f} s; measured "
+        f"{result['date']})",
+    ]
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="small sizes, one repeat")
@@ -123,19 +146,7 @@ def main() -> None:
     (args.out / ("speed-quick.json" if args.quick else "speed.json")).write_text(
         json.dumps(result, indent=2)
     )
-    print("| network | patterns | epochs | loopfit [s] | eager PyTorch [s] | speed-up |")
-    print("|---|---|---|---|---|---|")
-    for r in result["fit"]:
-        print(
-            f"| {r['network']} | {r['patterns']} | {r['epochs']} | {r['loopfit_s']:.3f} | "
-            f"{r['eager_pytorch_s']:.3f} | {r['speedup']:.2f}x |"
-        )
-    ev = result["evaluation"]
-    print(
-        f"\nevaluation of one policy, {ev['starts']} starts x {ev['cycles']} cycles: "
-        f"{ev['seconds']:.2f} s"
-    )
-
+    print(table(result))
 
 if __name__ == "__main__":
     main()
