@@ -9,7 +9,8 @@ the same transitions offline and its greedy policy runs in loopfit on the task's
 starts for 3000 cycles (all of them, so the table can say how many fail). Learners:
 
 - ``loopfit-nfq``: Table 1's NFQ (3-5-5-1 sigmoid, 20 iterations of 300 Rprop epochs, fresh
-  weights before every iteration), the final policy;
+  weights before every iteration), the final policy; ``loopfit-nfq-20-20`` the same with a
+  20-20 sigmoid trunk (:data:`HIDDEN`);
 - ``d3rlpy-nfq`` and ``d3rlpy-dqn`` (d3rlpy 2.8.1 in its own environment,
   :mod:`loopfit.peer_env`): d3rlpy's defaults (256-256 ReLU Q network, Adam at 6.25e-5,
   minibatch 32) with the task's gamma 0.95, its StandardObservationScaler, ``--peer-steps``
@@ -38,7 +39,12 @@ if TYPE_CHECKING:
     from loopfit.data.transitions import Transitions
     from loopfit.tasks.base import Task
 
-LEARNERS = ("loopfit-nfq", "d3rlpy-nfq", "d3rlpy-dqn")
+LEARNERS = ("loopfit-nfq", "loopfit-nfq-20-20", "d3rlpy-nfq", "d3rlpy-dqn")
+HIDDEN = {"loopfit-nfq": (5, 5), "loopfit-nfq-20-20": (20, 20)}
+"""loopfit's networks: Table 1's 3-5-5-1, and the 20-20 sigmoid trunk of the double cart-pole
+and swing-up settings (a pilot on repetitions 0, 2 and 3 at 50 episodes: the 5-5 network
+failed on 2 and 3, 20-20 succeeded on all three; a 64-64 ReLU trunk with one output per
+action failed on all three)."""
 PEER_SETTINGS = {
     "d3rlpy-nfq": {"algorithm": "nfq"},
     "d3rlpy-dqn": {"algorithm": "dqn", "target_update_interval": 1000},
@@ -47,12 +53,14 @@ TASK = "pole-balance"
 OF = 400  # Table 1's largest budget: the starts of every budget are the first of 400
 
 
-def _fit_ours(data: Transitions, task: Task, repetition: int, iterations: int) -> Controller:
+def _fit_ours(
+    who: str, data: Transitions, task: Task, repetition: int, iterations: int
+) -> Controller:
     from loopfit.learn import NFQ, NFQConfig, RpropConfig
 
     nfq = NFQ(
         task,
-        NFQConfig(hidden=(5, 5), rprop=RpropConfig(epochs=300), reinitialise=True),
+        NFQConfig(hidden=HIDDEN[who], rprop=RpropConfig(epochs=300), reinitialise=True),
         seed=repetition,
     )
     nfq.iterate(data, iterations)
@@ -76,9 +84,9 @@ def run_trial(
         data = random_episodes(task, repetition, episodes, of=OF)
         starts = task.test_start_states()
         record = {"who": who, "repetition": repetition, "episodes": episodes}
-        if who == "loopfit-nfq":
+        if who in HIDDEN:
             fit_started = time.perf_counter()
-            controller = _fit_ours(data, task, repetition, iterations)
+            controller = _fit_ours(who, data, task, repetition, iterations)
             record["fit_s"] = time.perf_counter() - fit_started
             ev = evaluate(task, controller, starts, stop_on_failure=False)
         else:
