@@ -136,6 +136,12 @@ def test_a_worker_that_fails_to_fit_raises_with_its_log(tmp_path, fake_worker):
         PeerPolicy(sys.executable, fake_worker, path, {"fail": True}, tmp_path / "log")
 
 
+def test_a_missing_environment_is_named_with_the_command_that_builds_it(tmp_path, fake_worker):
+    path = write_peer_dataset(tmp_path / "d.npz", _transitions(), 2, 0.95, 1.0)
+    with pytest.raises(FileNotFoundError, match="loopfit peers --install"):
+        PeerPolicy(tmp_path / "nowhere" / "python", fake_worker, path, {}, tmp_path / "log")
+
+
 def test_environments_are_named_and_stamped_by_their_steps():
     assert set(PEER_ENVIRONMENTS) == {"d3rlpy", "mushroom"}
     for env in PEER_ENVIRONMENTS.values():

@@ -184,6 +184,11 @@ class PeerPolicy:
         script = Path(worker) if Path(worker).is_absolute() else WORKERS / worker
         if not script.exists():
             raise ValueError(f"no peer worker {worker!r} in {WORKERS}")
+        if not Path(python).exists():
+            raise FileNotFoundError(
+                f"no python at {python}: build the peer's environment first "
+                "(loopfit peers --install NAME)"
+            )
         self.log_path = Path(log)
         self._log = open(self.log_path, "w")  # noqa: SIM115 - closed in close()
         env = {**os.environ, "PYTHONUNBUFFERED": "1", "OMP_NUM_THREADS": "1"}
