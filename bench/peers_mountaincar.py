@@ -116,9 +116,13 @@ def _run_nfq(seed: int, episodes: int, run_dir: Path) -> dict:
     return {"first_success": point(summary["first_success"]), "best": point(summary["best"])}
 
 
+def _record_file(who: str, seed: int, episodes: int, out: str) -> Path:
+    return Path(out) / f"{who}-s{seed:02d}" / "record.json"
+
+
 def run_trial(who: str, seed: int, episodes: int, out: str, fqi_iterations: int) -> dict:
     """One learner, one seed, ``episodes`` iterative episodes; its record (resumable)."""
-    run_dir = Path(out) / f"{who}-s{seed:02d}"
+    run_dir = _record_file(who, seed, episodes, out).parent
     run_dir.mkdir(parents=True, exist_ok=True)
 
     def compute() -> dict:
@@ -193,15 +197,17 @@ def main() -> None:
         else:
             print("MushroomRL environment:", env.ensure(), flush=True)
     started = time.perf_counter()
-    if args.report_only:
-        stored = read_json(args.out / "results.json", {})
-        records = stored.get("trials", []) + stored.get("errors", [])
-    else:
-        jobs = [
-            ((who, s), (who, s, args.episodes, str(args.out), args.fqi_iterations))
-            for s in range(args.trials)
-            for who in learners
+    jobs = [
+        ((who, s), (who, s, args.episodes, str(args.out), args.fqi_iterations))
+        for s in range(args.trials)
+        for who in learners
+    ]
+    if args.report_only:  # the finished trials' own records (an interrupted run has no
+        # results.json yet, or an older one)
+        records = [
+            record for _, job in jobs if (record := read_json(_record_file(*job[:4]))) is not None
         ]
+    else:
         records = run_parallel(run_trial, jobs, args.workers)
     settings = {
         "trials": args.trials,

@@ -67,11 +67,15 @@ def _fit_ours(
     return nfq.controller()
 
 
+def _record_file(who: str, repetition: int, episodes: int, out: str) -> Path:
+    return Path(out) / f"{who}-r{repetition:02d}-e{episodes:03d}" / "record.json"
+
+
 def run_trial(
     who: str, repetition: int, episodes: int, out: str, iterations: int, peer_steps: int
 ) -> dict:
     """One learner on repetition ``repetition``'s ``episodes`` random episodes, tested."""
-    run_dir = Path(out) / f"{who}-r{repetition:02d}-e{episodes:03d}"
+    run_dir = _record_file(who, repetition, episodes, out).parent
     run_dir.mkdir(parents=True, exist_ok=True)
 
     def compute() -> dict:
@@ -209,16 +213,18 @@ def main() -> None:
         else:
             print("d3rlpy environment:", env.ensure(), flush=True)
     started = time.perf_counter()
-    if args.report_only:
-        stored = read_json(args.out / "results.json", {})
-        records = stored.get("trials", []) + stored.get("errors", [])
-    else:
-        jobs = [
-            ((who, r, b), (who, r, b, str(args.out), args.iterations, args.peer_steps))
-            for b in budgets
-            for r in range(args.repetitions)
-            for who in learners
+    jobs = [
+        ((who, r, b), (who, r, b, str(args.out), args.iterations, args.peer_steps))
+        for b in budgets
+        for r in range(args.repetitions)
+        for who in learners
+    ]
+    if args.report_only:  # the finished trials' own records (an interrupted run has no
+        # results.json yet, or an older one)
+        records = [
+            record for _, job in jobs if (record := read_json(_record_file(*job[:4]))) is not None
         ]
+    else:
         records = run_parallel(run_trial, jobs, args.workers)
     settings = {
         "repetitions": args.repetitions,
