@@ -221,7 +221,7 @@ def main() -> None:
     for error in (r for r in records if "error" in r):
         print(f"{error['key']}: FAILED {error['error']}")
     for who, why in skipped.items():
-        print(f"{who}: skipped ({why}; `loopfit peers install mushroom` builds it)")
+        print(f"{who}: skipped ({why}; `loopfit peers --install mushroom` builds it)")
     if trials:
         print(table(read_json(args.out / "results.json")))
 

@@ -276,21 +276,6 @@ class PeerController(DiscreteController):
         super().__init__(actions)
         self.policy = policy
 
-    def refit(self, dataset: str | Path, timeout_s: float = 3600.0) -> dict[str, Any]:
-        """Fit again from scratch on the dataset at ``dataset``; returns the worker's report."""
-        path = str(Path(dataset).resolve()).encode()
-        self._process.stdin.write(struct.pack("<qq", -1, len(path)) + path)
-        self._process.stdin.flush()
-        line = self._read_line(timeout_s)
-        try:
-            self.info = json.loads(line)
-        except json.JSONDecodeError:
-            raise RuntimeError(
-                f"peer worker failed to refit (exit {self._process.poll()}); log "
-                f"{self.log_path}:\n{self.log_path.read_text()[-3000:]}"
-            ) from None
-        return self.info
-
     def act_index(self, observations: np.ndarray) -> np.ndarray:
         index = self.policy.act_index(observations)
         if index.min(initial=0) < 0 or index.max(initial=0) >= len(self.actions):
