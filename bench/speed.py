@@ -148,5 +148,6 @@ def main() -> None:
     )
     print(table(result))
 
+
 if __name__ == "__main__":
     main()
