@@ -186,16 +186,11 @@ def main() -> None:
         args.out = args.out.with_name(args.out.name + "-quick")
     if min(args.trials, args.episodes, args.fqi_iterations, args.workers) < 1:
         parser.error("--trials, --episodes, --fqi-iterations and --workers must be >= 1")
-    from loopfit.peer_env import peer_environment
+    from loopfit.peer_env import prepare_or_skip
 
-    skipped = {}
-    if "mushroom-fqi" in learners and not args.report_only:
-        env = peer_environment("mushroom")
-        if args.quick and not env.is_ready():
-            skipped = {"mushroom-fqi": "MushroomRL environment not built"}
-            learners.remove("mushroom-fqi")
-        else:
-            print("MushroomRL environment:", env.ensure(), flush=True)
+    peers = [] if args.report_only else [w for w in learners if w == "mushroom-fqi"]
+    skipped = prepare_or_skip("mushroom", peers, args.quick)
+    learners = [w for w in learners if w not in skipped]
     started = time.perf_counter()
     jobs = [
         ((who, s), (who, s, args.episodes, str(args.out), args.fqi_iterations))
@@ -221,7 +216,7 @@ def main() -> None:
     for error in (r for r in records if "error" in r):
         print(f"{error['key']}: FAILED {error['error']}")
     for who, why in skipped.items():
-        print(f"{who}: skipped ({why}; `loopfit peers --install mushroom` builds it)")
+        print(f"{who}: skipped ({why})")
     if trials:
         print(table(read_json(args.out / "results.json")))
 

@@ -201,17 +201,11 @@ def main() -> None:
         args.out = args.out.with_name(args.out.name + "-quick")
     if min([args.repetitions, args.iterations, args.peer_steps, args.workers, *budgets]) < 1:
         parser.error("--repetitions, --budgets, --iterations, --peer-steps, --workers: >= 1")
-    from loopfit.peer_env import peer_environment
+    from loopfit.peer_env import prepare_or_skip
 
-    skipped = {}
-    if any(w.startswith("d3rlpy") for w in learners) and not args.report_only:
-        env = peer_environment("d3rlpy")
-        if args.quick and not env.is_ready():
-            # smoke tests do not build a 1 GB environment; a full run does
-            skipped = {w: "d3rlpy environment not built" for w in learners if "d3rlpy" in w}
-            learners = [w for w in learners if w not in skipped]
-        else:
-            print("d3rlpy environment:", env.ensure(), flush=True)
+    peers = [] if args.report_only else [w for w in learners if w.startswith("d3rlpy")]
+    skipped = prepare_or_skip("d3rlpy", peers, args.quick)
+    learners = [w for w in learners if w not in skipped]
     started = time.perf_counter()
     jobs = [
         ((who, r, b), (who, r, b, str(args.out), args.iterations, args.peer_steps))
@@ -240,7 +234,7 @@ def main() -> None:
     for error in (r for r in records if "error" in r):
         print(f"{error['key']}: FAILED {error['error']}")
     for who, why in skipped.items():
-        print(f"{who}: skipped ({why}; `loopfit peers --install d3rlpy` builds it)")
+        print(f"{who}: skipped ({why})")
     if trials:
         print(table(read_json(args.out / "results.json")))
 

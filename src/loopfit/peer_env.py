@@ -133,6 +133,23 @@ def peer_environment(name: str) -> PeerEnvironment:
         ) from None
 
 
+def prepare_or_skip(name: str, learners: list[str], quick: bool) -> dict[str, str]:
+    """Make peer environment ``name`` ready for ``learners`` (those that need it), or skip.
+
+    A full benchmark run builds the environment (:meth:`PeerEnvironment.ensure`); a ``quick``
+    smoke run does not build one of a gigabyte and returns the learners to skip, each with the
+    reason and the command that builds it. Returns ``{}`` when nothing is skipped.
+    """
+    if not learners:
+        return {}
+    env = peer_environment(name)
+    if quick and not env.is_ready():
+        why = f"{name} environment not built; `loopfit peers --install {name}` builds it"
+        return dict.fromkeys(learners, why)
+    print(f"{name} environment:", env.ensure(), flush=True)
+    return {}
+
+
 def write_peer_dataset(
     path: str | Path, data: Transitions, n_actions: int, gamma: float, failure_cost: float
 ) -> Path:
@@ -200,16 +217,19 @@ class PeerPolicy:
             stderr=self._log,
             env=env,
         )
-        line = self._read_line(timeout_s)
+        self.info: dict[str, Any] = self._read_report(timeout_s, f"{worker} failed to fit")
         self.wall_s = time.perf_counter() - started
+
+    def _read_report(self, timeout_s: float, failure: str) -> dict[str, Any]:
+        """The worker's JSON line after a fit; a worker that died instead raises with its log."""
+        line = self._read_line(timeout_s)
         try:
-            self.info: dict[str, Any] = json.loads(line)
+            return json.loads(line)
         except json.JSONDecodeError:
             self.close()
             raise RuntimeError(
-                f"peer worker {worker} failed before serving (exit "
-                f"{self._process.returncode}); its log {self.log_path}:\n"
-                f"{self.log_path.read_text()[-3000:]}"
+                f"peer worker {failure} (exit {self._process.returncode}); its log "
+                f"{self.log_path}:\n{self.log_path.read_text()[-3000:]}"
             ) from None
 
     def _read_line(self, timeout_s: float) -> str:
@@ -227,14 +247,7 @@ class PeerPolicy:
         path = str(Path(dataset).resolve()).encode()
         self._process.stdin.write(struct.pack("<qq", -1, len(path)) + path)
         self._process.stdin.flush()
-        line = self._read_line(timeout_s)
-        try:
-            self.info = json.loads(line)
-        except json.JSONDecodeError:
-            raise RuntimeError(
-                f"peer worker failed to refit (exit {self._process.poll()}); log "
-                f"{self.log_path}:\n{self.log_path.read_text()[-3000:]}"
-            ) from None
+        self.info = self._read_report(timeout_s, "failed to refit")
         return self.info
 
     def act_index(self, observations: np.ndarray) -> np.ndarray:
