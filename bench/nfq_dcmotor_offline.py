@@ -215,6 +215,11 @@ def main() -> None:
     parser.add_argument(
         "--hindsight", type=int, default=0, help="hindsight set-point copies per episode"
     )
+    parser.add_argument(
+        "--budgets",
+        default=",".join(map(str, BUDGETS)),
+        help=f"episodes of random data per trial, comma-separated, each at most {max(BUDGETS)}",
+    )
     parser.add_argument("--quick", action="store_true", help="1 trial, 3 iterations")
     args = parser.parse_args()
     if args.quick:
@@ -222,6 +227,9 @@ def main() -> None:
         args.out = args.out.with_name(args.out.name + "-quick")
     hidden = tuple(int(h) for h in args.hidden.split(","))
     iterations = tuple(int(k) for k in args.iterations.split(","))
+    budgets = tuple(int(b) for b in args.budgets.split(","))
+    if not budgets or any(not 0 < b <= max(BUDGETS) for b in budgets):
+        parser.error(f"--budgets must be episode counts in 1..{max(BUDGETS)}, got {args.budgets!r}")
     path = args.out / "results.json"
     settings = {
         "iterations": list(iterations),
@@ -238,7 +246,7 @@ def main() -> None:
     jobs = [
         ((s, b), (s, b, iterations, hidden, args.test_starts, args.cost, args.hindsight))
         for s in range(args.trials)
-        for b in BUDGETS
+        for b in budgets
         if (s, b) not in done
     ]
     started = time.perf_counter()
@@ -254,11 +262,11 @@ def main() -> None:
             "benchmark": "nfq-dcmotor-offline",
             "date": time.strftime("%Y-%m-%d"),
             "settings": settings,
-            "budgets": list(BUDGETS),
+            "budgets": list(budgets),
             "environment": environment_info(),
             "wall_s": time.perf_counter() - started,
             "pi": pi,
-            "rows": summarise(records, BUDGETS, iterations),
+            "rows": summarise(records, budgets, iterations),
             "per_trial": sorted(records, key=lambda r: (r["episodes"], r["seed"])),
         }
         write_json(path, results)

@@ -1,3 +1,4 @@
+import numpy as np
 from typer.testing import CliRunner
 
 from loopfit.cli import app
@@ -85,6 +86,19 @@ def test_learn_passes_the_discount_of_gamma_to_the_learner(tmp_path, monkeypatch
     result = runner.invoke(app, [*args, "--gamma", "0.5", "--out", str(tmp_path / "r")])
     assert result.exit_code == 0, result.output
     assert seen == [0.5]
+
+
+def test_learn_collects_training_episodes_of_train_cycles(tmp_path):
+    from loopfit.data import read_transitions
+    from loopfit.experiment import RunDirectory
+
+    out = tmp_path / "r"
+    args = ["learn", "pole-balance", "--episodes", "2", "--epochs", "2", "--no-plots"]
+    result = runner.invoke(app, [*args, "--train-cycles", "7", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    data = read_transitions(RunDirectory(out).transitions)
+    assert data.n_episodes == 2 and len(data) <= 14
+    assert np.bincount(data.episode).max() == 7  # cut at 7 cycles, not the task's 3000
 
 
 def test_peers_lists_the_separate_environments_and_refuses_unknown_ones(tmp_path):

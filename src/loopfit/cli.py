@@ -86,6 +86,10 @@ def learn_command(
     gamma: Annotated[
         float | None, typer.Option(min=0.0, max=1.0, help="discount (default: the task's)")
     ] = None,
+    train_cycles: Annotated[
+        int | None,
+        typer.Option(min=1, help="training episode length in cycles (default: the task's)"),
+    ] = None,
     htg: Annotated[int, typer.Option(min=0, help="hint-to-goal repeat factor (0: off)")] = 100,
     qmin: Annotated[bool, typer.Option(help="use the Qmin heuristic")] = False,
     reinit: Annotated[bool, typer.Option(help="re-initialise weights every iteration")] = False,
@@ -152,6 +156,7 @@ def learn_command(
             iterations_per_episode=iterations,
             epsilon=epsilon,
             gamma=gamma,
+            train_cycles=train_cycles,
             prior=prior,
             prior_episodes=prior_episodes if prior is None else max(prior_episodes, 1),
             initial_data=None if initial_data is None else str(initial_data),

@@ -80,6 +80,17 @@ def test_bad_config_values_are_named():
         LearnConfig.from_dict({"nfq": {"hiden": [5, 5]}})
     with pytest.raises(ValueError, match="gamma"):
         LearnConfig(gamma=1.5)
+    with pytest.raises(ValueError, match="train_cycles must be an integer >= 1 or None, got 0"):
+        LearnConfig(train_cycles=0)
+
+
+def test_train_cycles_lengthens_training_episodes_and_leaves_the_test_alone():
+    config = LearnConfig(task="cartpole-regulator", train_cycles=37, gamma=0.9)
+    task = config.make_task()
+    reference = LearnConfig(task="cartpole-regulator").make_task()
+    assert task.train_cycles == 37 and task.gamma == 0.9
+    assert task.test_cycles == reference.test_cycles and reference.train_cycles != 37
+    assert LearnConfig.from_dict(config.to_dict()).train_cycles == 37
 
 
 def test_offline_learning_from_stored_transitions(tmp_path):

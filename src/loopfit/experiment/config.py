@@ -61,6 +61,10 @@ class LearnConfig:
         Evaluate the greedy policy after every n-th episode (1: the paper's protocol).
     gamma
         Discount factor; ``None`` keeps the task's own.
+    train_cycles
+        Length of a training episode in control cycles; ``None`` keeps the task's own. Seed
+        000 chooses it per task (N); longer episodes show slow drifts that short ones end
+        before. The test set's length (``test_cycles``) is never changed.
     prior, prior_episodes
         Collect the first ``prior_episodes`` episodes with a designed controller instead of
         the greedy policy (seed 000: "from a prior controller"); ``prior`` is a controller spec
@@ -81,6 +85,7 @@ class LearnConfig:
     epsilon: float = 0.0
     evaluate_every: int = 1
     gamma: float | None = None
+    train_cycles: int | None = None
     stop_eval_on_failure: bool = True
     prior: str | None = None
     prior_episodes: int = 0
@@ -100,6 +105,12 @@ class LearnConfig:
                 raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
         if self.gamma is not None and not 0.0 < self.gamma <= 1.0:
             raise ValueError(f"gamma must lie in (0, 1], got {self.gamma!r}")
+        if self.train_cycles is not None and (
+            not isinstance(self.train_cycles, int) or self.train_cycles < 1
+        ):
+            raise ValueError(
+                f"train_cycles must be an integer >= 1 or None, got {self.train_cycles!r}"
+            )
         if self.prior_episodes < 0 or (self.prior_episodes > 0) != (self.prior is not None):
             raise ValueError(
                 "give prior and prior_episodes >= 1 together (or neither), got "
@@ -138,9 +149,11 @@ class LearnConfig:
 
     def make_task(self, task: Task | None = None) -> Task:
         """The configured task (or ``task``, built by the caller), with the discount factor
-        overridden where ``gamma`` is set."""
+        and the training episode length overridden where ``gamma`` and ``train_cycles`` are
+        set."""
         task = make_task(self.task) if task is None else task
-        return task if self.gamma is None else dataclasses.replace(task, gamma=self.gamma)
+        overrides = {"gamma": self.gamma, "train_cycles": self.train_cycles}
+        return dataclasses.replace(task, **{k: v for k, v in overrides.items() if v is not None})
 
     def to_dict(self) -> dict[str, Any]:
         return to_plain(self)
