@@ -168,6 +168,9 @@ def main() -> None:
     parser.add_argument(
         "--peer-gammas", default=",".join(map(str, GAMMAS)), help="gammas the peers run at"
     )
+    parser.add_argument(
+        "--peer-seeds", type=int, default=None, help="seeds of the peers (default: --seeds)"
+    )
     parser.add_argument("--out", type=Path, default=Path("bench/results/online-ddpg-pendulum"))
     parser.add_argument("--quick", action="store_true", help="1 seed, 3 episodes")
     args = parser.parse_args()
@@ -180,6 +183,9 @@ def main() -> None:
     if set(peers) - set(SB3_CONTINUOUS):
         parser.error(f"--peers takes {', '.join(SB3_CONTINUOUS)}, got {args.peers!r}")
     peer_gammas = [float(g) for g in args.peer_gammas.split(",") if g]
+    peer_seeds = args.seeds if args.peer_seeds is None else args.peer_seeds
+    if peer_seeds < 0:
+        parser.error(f"--peer-seeds must be >= 0, got {peer_seeds}")
     jobs = [
         (("loopfit", gamma, seed), ("loopfit", gamma, seed, args.episodes, str(args.out)))
         for gamma in GAMMAS
@@ -188,11 +194,11 @@ def main() -> None:
         ((f"sb3-{p}", gamma, seed), (f"sb3-{p}", gamma, seed, args.episodes, str(args.out)))
         for p in peers
         for gamma in peer_gammas
-        for seed in range(args.seeds)
+        for seed in range(peer_seeds)
     ]
     started = time.perf_counter()
     records = run_parallel(_run, jobs, args.workers)
-    settings = {"seeds": args.seeds, "episodes": args.episodes}
+    settings = {"seeds": args.seeds, "peer_seeds": peer_seeds, "episodes": args.episodes}
     trials = write_results(args.out, "online-ddpg-pendulum", settings, records, started)
     for error in (r for r in records if "error" in r):
         print(f"{error['key']}: FAILED {error['error']}")
