@@ -32,7 +32,13 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.benchmarking import read_json, recorded, run_parallel, write_results
+from loopfit.benchmarking import (
+    finished_records,
+    read_json,
+    recorded,
+    run_parallel,
+    write_results,
+)
 
 LEARNERS = ("loopfit-nfq", "mushroom-fqi")
 TASK = "mountaincar"
@@ -197,11 +203,8 @@ def main() -> None:
         for s in range(args.trials)
         for who in learners
     ]
-    if args.report_only:  # the finished trials' own records (an interrupted run has no
-        # results.json yet, or an older one)
-        records = [
-            record for _, job in jobs if (record := read_json(_record_file(*job[:4]))) is not None
-        ]
+    if args.report_only:
+        records = finished_records(jobs, lambda *job: _record_file(*job[:4]))
     else:
         records = run_parallel(run_trial, jobs, args.workers)
     settings = {

@@ -32,7 +32,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from loopfit.benchmarking import read_json, recorded, run_parallel, write_results
+from loopfit.benchmarking import (
+    finished_records,
+    read_json,
+    recorded,
+    run_parallel,
+    write_results,
+)
 
 if TYPE_CHECKING:
     from loopfit.control.base import Controller
@@ -213,11 +219,8 @@ def main() -> None:
         for r in range(args.repetitions)
         for who in learners
     ]
-    if args.report_only:  # the finished trials' own records (an interrupted run has no
-        # results.json yet, or an older one)
-        records = [
-            record for _, job in jobs if (record := read_json(_record_file(*job[:4]))) is not None
-        ]
+    if args.report_only:
+        records = finished_records(jobs, lambda *job: _record_file(*job[:4]))
     else:
         records = run_parallel(run_trial, jobs, args.workers)
     settings = {

@@ -131,6 +131,17 @@ def test_recorded_trials_are_reused_only_for_the_same_budget(tmp_path):
     assert longer["value"] == 2 and calls == [5, 8]
 
 
+def test_finished_records_are_the_stored_ones_of_the_jobs(tmp_path):
+    from loopfit.benchmarking import finished_records, recorded
+
+    def record_file(who, seed):
+        return tmp_path / f"{who}-{seed}.json"
+
+    recorded(record_file("a", 0), 3, lambda: {"episodes": 3, "who": "a"})
+    jobs = [(("a", 0), ("a", 0)), (("a", 1), ("a", 1))]  # the second never finished
+    assert finished_records(jobs, record_file) == [{"episodes": 3, "who": "a"}]
+
+
 def test_quadrotor_study_flies_the_three_cases_and_judges_against_the_pid():
     study = _load("quadrotor_study")
     from loopfit.control.presets import pid_preset

@@ -199,6 +199,19 @@ def recorded(record_file: str | Path, episodes: int, compute: Callable[[], dict]
     return record
 
 
+def finished_records(
+    jobs: list[tuple[Any, tuple]], record_file: Callable[..., str | Path]
+) -> list[dict]:
+    """The stored records of the finished trials among ``jobs`` (``run_parallel``'s pairs).
+
+    For a report of a run that may have been interrupted, which has no results.json yet or an
+    older one: ``record_file(*args)`` names the record a job's arguments write through
+    :func:`recorded`; jobs without one are left out.
+    """
+    found = (read_json(record_file(*args)) for _, args in jobs)
+    return [record for record in found if record is not None]
+
+
 def write_results(
     out: str | Path,
     benchmark: str,
