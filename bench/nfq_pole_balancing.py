@@ -15,8 +15,11 @@ smaller one's (the random actions are drawn anew).
 Two figures per budget: the policy after the last iteration ("final", what a user would take
 without a test set), and whether any of the policies tested at ``--checkpoints`` (default
 iterations 10 and 15, and the last) succeeded ("any checkpoint", the reading of the paper's
-iterative tables, which test every policy). Results go to ``<out>/results.json`` after every
-trial; finished trials are not run again.
+iterative tables, which test every policy). With ``--test-every-iteration`` the policy after
+every iteration is tested until one succeeds ("any iteration"; its iteration is recorded as
+``first_success_iteration``), so the figure no longer depends on which iterations are
+checkpoints. Results go to ``<out>/results.json`` after every trial; finished trials are not
+run again.
 """
 
 from __future__ import annotations
@@ -37,9 +40,15 @@ iterations: 3 of 4 ever succeeded, none stably); re-initialised, all 4 succeed f
 
 
 def run_trial(
-    repetition: int, episodes: int, iterations: int, epochs: int, checkpoints: tuple[int, ...]
+    repetition: int,
+    episodes: int,
+    iterations: int,
+    epochs: int,
+    checkpoints: tuple[int, ...],
+    test_every_iteration: bool = False,
 ) -> dict:
-    """NFQ on ``episodes`` random episodes of repetition ``repetition``; test at checkpoints."""
+    """NFQ on ``episodes`` random episodes of repetition ``repetition``; test at checkpoints,
+    and with ``test_every_iteration`` also after every iteration until a policy succeeds."""
     from loopfit.benchmarking import random_episodes
     from loopfit.evaluation import evaluate
     from loopfit.learn import NFQ, NFQConfig, RpropConfig
@@ -54,12 +63,14 @@ def run_trial(
         seed=repetition,
     )
     test_starts = task.test_start_states()
-    successes = {}
+    successes: dict[int, bool] = {}
     for iteration in range(1, iterations + 1):
         nfq.iterate(data, 1)
-        if iteration in checkpoints or iteration == iterations:
+        searching = test_every_iteration and not any(successes.values())
+        if searching or iteration in checkpoints or iteration == iterations:
             ev = evaluate(task, nfq.controller(), test_starts, stop_on_failure=True)
             successes[iteration] = bool(ev.success)
+    first = min((i for i, ok in successes.items() if ok), default=None)
     return {
         "repetition": repetition,
         "episodes": episodes,
@@ -67,6 +78,7 @@ def run_trial(
         "success_at_iteration": successes,
         "final_success": successes[iterations],
         "any_success": any(successes.values()),
+        "first_success_iteration": first if test_every_iteration else None,
         "wall_s": time.perf_counter() - started,
     }
 
@@ -79,12 +91,22 @@ def table(results: dict) -> str:
         + " | ".join(f"{PAPER[b]}/50 ({2 * PAPER[b]}%)" for b in results["budgets"])
         + " |",
     ]
-    for key, label in (("final", "loopfit, final policy"), ("any", "loopfit, any checkpoint")):
+    any_label = "any iteration" if results.get("test_every_iteration") else "any checkpoint"
+    for key, label in (("final", "loopfit, final policy"), ("any", f"loopfit, {any_label}")):
         cells = []
         for b in results["budgets"]:
             row = results["rows"][str(b)]
             cells.append(f"{row[key]}/{row['trials']} ({100 * row[key] / row['trials']:.0f}%)")
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    if results.get("test_every_iteration"):
+        lines.append(
+            "| first successful iteration (mean) | "
+            + " | ".join(
+                _mean_cell(results["rows"][str(b)].get("mean_first_success_iteration"))
+                for b in results["budgets"]
+            )
+            + " |"
+        )
     lines.append(
         "| mean transitions | "
         + " | ".join(
@@ -93,6 +115,10 @@ def table(results: dict) -> str:
         + " |"
     )
     return "\n".join(lines)
+
+
+def _mean_cell(value: float | None) -> str:
+    return "-" if value is None else f"{value:.1f}"
 
 
 def published_comparison(results: dict) -> tuple[list[dict], str]:
@@ -116,12 +142,14 @@ def summarise(records: list[dict], budgets: tuple[int, ...], repetitions: int) -
     rows = {}
     for b in budgets:
         done = [r for r in records if r.get("episodes") == b and r["repetition"] < repetitions]
+        firsts = [r["first_success_iteration"] for r in done if r.get("first_success_iteration")]
         rows[str(b)] = {
             "trials": len(done),
             "final": sum(r["final_success"] for r in done),
             "any": sum(r["any_success"] for r in done),
             "mean_transitions": float(np.mean([r["transitions"] for r in done])) if done else 0.0,
             "mean_wall_s": float(np.mean([r["wall_s"] for r in done])) if done else 0.0,
+            "mean_first_success_iteration": float(np.mean(firsts)) if firsts else None,
         }
     return rows
 
@@ -135,6 +163,11 @@ def main() -> None:
     parser.add_argument("--iterations", type=int, default=20)
     parser.add_argument("--epochs", type=int, default=300)
     parser.add_argument("--checkpoints", default="10,15", help="iterations also tested")
+    parser.add_argument(
+        "--test-every-iteration",
+        action="store_true",
+        help="also test after every iteration until a policy succeeds",
+    )
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, default=Path("bench/results/nfq-pole-balancing"))
     parser.add_argument("--quick", action="store_true", help="2 repetitions, 50 and 100 episodes")
@@ -150,14 +183,21 @@ def main() -> None:
     checkpoints = tuple(int(c) for c in args.checkpoints.split(",") if c)
     path = args.out / "results.json"
     stored = read_json(path, {})
-    settings = {"iterations": args.iterations, "epochs": args.epochs, "checkpoints": checkpoints}
+    settings = {
+        "iterations": args.iterations,
+        "epochs": args.epochs,
+        "checkpoints": checkpoints,
+        "test_every_iteration": args.test_every_iteration,
+    }
     same = all(
-        stored.get(k) == (list(v) if isinstance(v, tuple) else v) for k, v in settings.items()
+        stored.get(k, False if k == "test_every_iteration" else None)
+        == (list(v) if isinstance(v, tuple) else v)
+        for k, v in settings.items()
     )
     records = [r for r in stored.get("per_trial", []) if "error" not in r] if same else []
     done = {(r["repetition"], r["episodes"]) for r in records}
     jobs = [
-        ((r, b), (r, b, args.iterations, args.epochs, checkpoints))
+        ((r, b), (r, b, args.iterations, args.epochs, checkpoints, args.test_every_iteration))
         for r in range(args.repetitions)
         for b in budgets
         if (r, b) not in done
@@ -177,6 +217,7 @@ def main() -> None:
             "iterations": args.iterations,
             "epochs": args.epochs,
             "checkpoints": list(checkpoints),
+            "test_every_iteration": args.test_every_iteration,
             "budgets": list(budgets),
             "workers": args.workers,
             "environment": environment_info(),

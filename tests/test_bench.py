@@ -211,3 +211,22 @@ def test_sb3_continuous_peers_keep_the_episode_budget_and_their_best_policy(tmp_
     assert SB3_CONTINUOUS == ("ddpg", "td3", "sac")
     with pytest.raises(ValueError, match="valid: ddpg, td3, sac"):
         sb3_continuous("ppo2")
+
+
+def test_table_1_trial_tests_every_iteration_until_a_policy_succeeds():
+    """--test-every-iteration: each iteration's policy is tested until one balances the whole
+    test set; afterwards only the checkpoints and the last iteration are."""
+    table1 = _load("nfq_pole_balancing")
+    record = table1.run_trial(0, 50, 4, 20, (), test_every_iteration=True)
+    tested = sorted(record["success_at_iteration"])
+    first = record["first_success_iteration"]
+    if first is None:
+        assert tested == [1, 2, 3, 4] and not record["any_success"]
+    else:
+        assert tested == sorted({*range(1, first + 1), 4}) and record["any_success"]
+        assert record["success_at_iteration"][first]
+    plain = table1.run_trial(0, 50, 4, 20, (2,))
+    assert sorted(plain["success_at_iteration"]) == [2, 4]
+    assert plain["first_success_iteration"] is None
+    rows = table1.summarise([record], (50,), 1)
+    assert rows["50"]["trials"] == 1
