@@ -151,14 +151,28 @@ def response_metrics(
 
 
 def trajectory_metrics(
-    task: Task, trajectories: Trajectories, variable: str, target: float | None = None
+    task: Task,
+    trajectories: Trajectories,
+    variable: str,
+    target: float | None = None,
+    input_variable: str | None = None,
 ) -> list[ResponseMetrics]:
-    """:func:`response_metrics` of ``variable`` for every episode of ``trajectories``."""
+    """:func:`response_metrics` of ``variable`` for every episode of ``trajectories``.
+
+    The input figures (effort, total variation) are of the actions, or, with
+    ``input_variable``, of that state variable after each cycle: the input the plant received
+    where the actions are increments of a held input (``pwm_held`` of
+    :func:`loopfit.tasks.integrating.with_integrating_input`).
+    """
     index = task.plant.state_index(variable)
+    held = None if input_variable is None else task.plant.state_index(input_variable)
     goal = _target(task, index, target)
     out = []
     for k, length in enumerate(trajectories.lengths):
         y = trajectories.states[k, : length + 1, index]
-        u = trajectories.actions[k, :length]
+        if held is None:
+            u = trajectories.actions[k, :length]
+        else:
+            u = trajectories.states[k, 1 : length + 1, held]
         out.append(response_metrics(trajectories.time_s[: length + 1], y, goal, u))
     return out

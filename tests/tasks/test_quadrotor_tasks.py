@@ -114,3 +114,28 @@ def test_seed001_rewards_r2_to_r4_as_costs_by_hand():
         quad_tasks.AltitudeCost(reward=3)
     with pytest.raises(ValueError, match="1, 2, 3 or 4"):
         quad_tasks.AltitudeCost(reward=5)
+
+
+def test_delta_task_holds_the_pwm_starts_at_hover_and_measures_the_held_input():
+    """quadrotor-altitude-delta: increments accumulate into pwm_held (clipped to 0..255), seed
+    001's cases start at the hover pwm 121, and the input figures are of the pwm itself."""
+    from loopfit.control import ConstantController
+    from loopfit.loop import run_episodes
+    from loopfit.metrics import trajectory_metrics
+
+    task = make_task("quadrotor-altitude-delta")
+    held = task.plant.state_index("pwm_held")
+    starts = task.test_start_states()
+    np.testing.assert_array_equal(starts[:, held], [121.0, 121.0, 121.0])
+    assert task.train_starts.low[held] == 111.0 and task.train_starts.high[held] == 131.0
+    assert task.input_bounds.high == (10.0,) and task.observation(starts).shape == (3, 4)
+    run = run_episodes(task, ConstantController(1.0), starts[1:2], 20, record_trajectories=True)
+    pwm = run.trajectories.states[0, 1:21, held]
+    np.testing.assert_array_equal(pwm, 121.0 + np.arange(1, 21))
+    (metrics,) = trajectory_metrics(task, run.trajectories, "z_err", 0.0, input_variable="pwm_held")
+    assert metrics.input_total_variation == 19.0  # pwm 122..141, not the constant increment
+    (of_increments,) = trajectory_metrics(task, run.trajectories, "z_err", 0.0)
+    assert of_increments.input_total_variation == 0.0
+    assert run.trajectories.states[0, -1, 0] > 0.0  # 20 pwm above hover: climbing
+    top = run_episodes(task, ConstantController(10.0), starts[:1], 30).transitions
+    assert top.next_state[:, held].max() == 255.0

@@ -69,6 +69,8 @@ def with_integrating_input(
 
     The held input is clipped to ``task.input_bounds``; episodes start with it drawn from
     ``start_input`` (low, high) for a one-input plant, the midpoint of the bounds by default.
+    Fixed test starts and hint states hold the centre of ``start_input`` (the quadrotor's test
+    cases start at its hover pwm, not at the middle of 0..255).
     """
     bounds = task.input_bounds
     assert bounds is not None
@@ -89,8 +91,10 @@ def with_integrating_input(
     )
     base_observe = task.observation
 
+    centre = 0.5 * (lo0 + hi0)
+
     def lift(x: np.ndarray) -> np.ndarray:
-        return np.concatenate([x, np.tile(mid, (len(x), 1))], axis=1)
+        return np.concatenate([x, np.tile(centre, (len(x), 1))], axis=1)
 
     def observe(x: np.ndarray) -> np.ndarray:
         return np.concatenate([base_observe(x[:, :n]), x[:, n:]], axis=1)

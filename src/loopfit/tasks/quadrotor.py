@@ -212,3 +212,33 @@ def quadrotor_altitude_r4() -> Task:
     towards the set-point (or below 0.02 m/s) minus the pwm-change penalty."""
     task = quadrotor_altitude_lookback()
     return _with_reward(task, 4, task.plant.state_index("pwm_prev1"))
+
+
+PWM_INCREMENTS = (-10.0, -3.0, -1.0, 0.0, 1.0, 3.0, 10.0)
+"""Actions of ``quadrotor-altitude-delta``: pwm changes per 10 ms cycle (seed 002's integrating
+output, case study II, applied to the quadrotor): +-1 trims the hover, +-10 (1,000 pwm/s) crosses
+the pwm range in a quarter of a second."""
+
+
+@register_task("quadrotor-altitude-delta")
+def quadrotor_altitude_delta() -> Task:
+    """``quadrotor-altitude`` controlled through pwm increments (the integrating output).
+
+    The controller chooses a change of the pwm each cycle (:data:`PWM_INCREMENTS`, or any
+    change in [-10, 10] for continuous learners) and the pwm is held between cycles, clipped to
+    0..255 (:func:`loopfit.tasks.integrating.with_integrating_input`); the held pwm joins the
+    state and the observation as ``pwm_held``. Why: with the pwm itself as the action, one
+    cycle's choice moves the quadrotor too little for NFQ's Q values to tell the nine levels
+    apart near hover (docs/benchmarks.md); an increment persists, so its effect on the cost is
+    some fifty times larger, and the held pwm integrates the error as a PI's integral does.
+    Training episodes start with the pwm in [111, 131]; seed 001's three test cases start at
+    the hover pwm 121. Cost R1 of the base state (:class:`AltitudeCost`).
+    """
+    from loopfit.tasks.integrating import with_integrating_input
+
+    return with_integrating_input(
+        quadrotor_altitude(),
+        PWM_INCREMENTS,
+        start_input=(111.0, 131.0),
+        name="quadrotor-altitude-delta",
+    )
