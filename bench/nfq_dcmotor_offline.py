@@ -39,14 +39,15 @@ GAMMA = 0.98
 """Discount of the recorded run (the task's own is seed 002's 1.0): with gamma 1 the Q values
 of this NoTG task drift and NFQ never moved the speed in 60 iterations (pilot, seed 0)."""
 NFQ_OPTIONS: dict = {"reinitialise": True, "hint_to_goal_repeat": 10}
+"""Fresh weights every iteration (kept weights: MAE 0.33-0.37 rad/s after 45-60 iterations,
+re-initialised: 0.07) and hint-to-goal x10 at the task's 63 equilibrium hint states (x100
+would outnumber the 7500 data patterns six to one)."""
 TANH2_COST = Tanh2Cost(index=2, mu=0.05, scale=0.01)
 """``--cost tanh2``: seed 000's smooth cost on the speed error E (state index 2), 95 % of
 C = 0.01 at abs(E) = mu = 0.05 rad/s, zero only on the set-point: unlike seed 002's flat 0 /
 0.01 it rewards accuracy inside the 0.02 rad/s tolerance (pilot, seed 0: steady-state error
-0.005 rad/s after 60 iterations, against 0.028 with the flat cost)."""
-"""Fresh weights every iteration (kept weights: MAE 0.33-0.37 rad/s after 45-60 iterations,
-re-initialised: 0.07) and hint-to-goal x10 at the task's 63 equilibrium hint states (x100
-would outnumber the 7500 data patterns six to one)."""
+0.005 rad/s after 60 iterations, against 0.028 with the flat cost). ``--tanh2-mu`` sets
+another tolerance parameter."""
 
 
 def tracking_figures(task_name: str, controller, n_starts: int) -> dict:
@@ -84,10 +85,12 @@ def run_trial(
     n_starts: int,
     cost: str = "minimum-time",
     hindsight: int = 0,
+    tanh2_mu: float = TANH2_COST.mu,
 ) -> dict:
     """NFQ offline on ``episodes`` random episodes, tested after each of ``iterations``.
 
-    ``cost`` ``"tanh2"`` relabels the data with :data:`TANH2_COST` before learning;
+    ``cost`` ``"tanh2"`` relabels the data with :data:`TANH2_COST` (tolerance parameter
+    ``tanh2_mu`` [rad/s]) before learning;
     ``hindsight`` > 0 adds that many hindsight set-point copies of every episode
     (:func:`loopfit.data.relabel.hindsight_set_points`, strategy "random"): more patterns from
     the same interaction, which the reported interaction time does not count twice.
@@ -103,7 +106,7 @@ def run_trial(
     interaction_s = len(data) * task.plant.dt_s
     task = dataclasses.replace(task, gamma=GAMMA)
     if cost == "tanh2":
-        task = dataclasses.replace(task, cost=TANH2_COST)
+        task = dataclasses.replace(task, cost=dataclasses.replace(TANH2_COST, mu=tanh2_mu))
         data = relabel(data, task)
     elif cost != "minimum-time":
         raise ValueError(f"cost must be 'minimum-time' or 'tanh2', got {cost!r}")
@@ -213,6 +216,12 @@ def main() -> None:
         help="seed 002's flat cost (default) or the tanh^2 cost on the speed error",
     )
     parser.add_argument(
+        "--tanh2-mu",
+        type=float,
+        default=TANH2_COST.mu,
+        help="tolerance parameter of --cost tanh2 [rad/s]: 95 %% of the cost at this error",
+    )
+    parser.add_argument(
         "--hindsight", type=int, default=0, help="hindsight set-point copies per episode"
     )
     parser.add_argument(
@@ -225,6 +234,8 @@ def main() -> None:
     if args.quick:
         args.trials, args.iterations, args.test_starts = 1, "3", 20
         args.out = args.out.with_name(args.out.name + "-quick")
+    if not (np.isfinite(args.tanh2_mu) and args.tanh2_mu > 0):
+        parser.error(f"--tanh2-mu must be a positive error in rad/s, got {args.tanh2_mu!r}")
     hidden = tuple(int(h) for h in args.hidden.split(","))
     iterations = tuple(int(k) for k in args.iterations.split(","))
     budgets = tuple(int(b) for b in args.budgets.split(","))
@@ -237,14 +248,17 @@ def main() -> None:
         "starts": args.test_starts,
         "gamma": GAMMA,
         "nfq": NFQ_OPTIONS,
-        "cost": args.cost if args.cost == "minimum-time" else f"tanh2 mu={TANH2_COST.mu}",
+        "cost": args.cost if args.cost == "minimum-time" else f"tanh2 mu={args.tanh2_mu}",
         "hindsight": args.hindsight,
     }
     stored = read_json(path, {})
     records = stored.get("per_trial", []) if stored.get("settings") == settings else []
     done = {(r["seed"], r["episodes"]) for r in records}
     jobs = [
-        ((s, b), (s, b, iterations, hidden, args.test_starts, args.cost, args.hindsight))
+        (
+            (s, b),
+            (s, b, iterations, hidden, args.test_starts, args.cost, args.hindsight, args.tanh2_mu),
+        )
         for s in range(args.trials)
         for b in budgets
         if (s, b) not in done
