@@ -79,7 +79,34 @@ LEARNERS: dict[str, tuple[str, dict]] = {
             "options": {"reinitialise": True},
         },
     ),
+    # the integrating output (pwm increments, quadrotor-altitude-delta), see the note below
+    "NFQ delta": (
+        "quadrotor-altitude-delta",
+        {
+            "gamma": 0.98,
+            "iterations_per_episode": 2,
+            "epsilon": 0.1,
+            "nfq": {"reinitialise": True, "hidden": [20, 20], "hint_to_goal_repeat": 0},
+        },
+    ),
+    "NFQCA delta": (
+        "quadrotor-altitude-delta",
+        {
+            "learner": "nfqca",
+            "gamma": 0.995,
+            "iterations_per_episode": 1,
+            "epsilon": 0.15,
+            "options": {"reinitialise": True, "exploration_noise": "uniform"},
+        },
+    ),
 }
+"""The learners of the study. ``NFQ delta`` and ``NFQCA delta`` choose pwm increments
+(``quadrotor-altitude-delta``), the others the pwm. Pilots (seed 0, 100 episodes) that chose
+the delta settings (docs/benchmarks.md): NFQ's per-action network (the ``NFQ`` row's form)
+collapsed on the delta task, its outputs fell to about 1e-24 for every action, so the greedy
+choice was the first action (-10) and the quadrotor fell (at gamma 0.98 and 0.995); the
+state-action network with 2 iterations per episode and 10 % random increments keeps all three
+cases in the air. NFQCA ended 1.12 m below the set-point at gamma 0.98 and 0.40 m at 0.995."""
 
 
 PEERS: dict[str, str] = {
@@ -196,15 +223,20 @@ def fly_cases(label: str, task_name: str, controller) -> tuple[dict, object]:
 
     task = make_task(task_name)
     (row,) = compare(task, {label: controller})  # the per-case figures follow, once
-    metrics = trajectory_metrics(task, row.trajectories, "z_err", 0.0)
+    held = "pwm_held" if "pwm_held" in task.plant.state_names else None
+    metrics = trajectory_metrics(task, row.trajectories, "z_err", 0.0, input_variable=held)
     failed = row.trajectories.lengths < task.test_cycles
     cases = {
         case: {**m.as_dict(), "failed": bool(f)}
         for case, m, f in zip(CASES, metrics, failed, strict=True)
     }
     base = make_task("quadrotor-altitude").plant.state_dim
+    states = row.trajectories.states
+    applied = row.trajectories.actions  # the pwm; the held pwm where actions are increments
+    if held is not None:
+        applied = states[:, 1:, task.plant.state_index(held)][:, :, None]
     trajectories = dataclasses.replace(
-        row.trajectories, states=row.trajectories.states[:, :, :base]
+        row.trajectories, states=states[:, :, :base], actions=applied
     )
     return cases, trajectories
 
