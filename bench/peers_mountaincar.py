@@ -215,7 +215,9 @@ def main() -> None:
         "skipped": skipped,
         "workers": args.workers,
     }
-    trials = write_results(args.out, "peers-mountaincar", settings, records, started)
+    trials = write_results(
+        args.out, "peers-mountaincar", settings, records, started, report_only=args.report_only
+    )
     for error in (r for r in records if "error" in r):
         print(f"{error['key']}: FAILED {error['error']}")
     for who, why in skipped.items():

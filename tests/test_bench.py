@@ -230,3 +230,19 @@ def test_table_1_trial_tests_every_iteration_until_a_policy_succeeds():
     assert plain["first_success_iteration"] is None
     rows = table1.summarise([record], (50,), 1)
     assert rows["50"]["trials"] == 1
+
+
+def test_a_report_only_pass_keeps_the_runs_date_and_wall_time(tmp_path):
+    import json
+    import time
+
+    from loopfit.benchmarking import write_results
+
+    write_results(tmp_path, "b", {"n": 1}, [{"wall_s": 1.0}], time.perf_counter() - 42.0)
+    first = json.loads((tmp_path / "results.json").read_text())
+    assert first["wall_s"] >= 42.0
+    write_results(tmp_path, "b", {"n": 1}, [{"wall_s": 1.0}], time.perf_counter(), report_only=True)
+    again = json.loads((tmp_path / "results.json").read_text())
+    assert again["wall_s"] == first["wall_s"] and again["date"] == first["date"]
+    write_results(tmp_path, "b", {"n": 1}, [], time.perf_counter())  # a real run: its own time
+    assert json.loads((tmp_path / "results.json").read_text())["wall_s"] < 42.0

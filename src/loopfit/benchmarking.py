@@ -219,12 +219,15 @@ def write_results(
     records: list[dict],
     started: float,
     keep_trials: bool = True,
+    report_only: bool = False,
 ) -> list[dict]:
     """Write ``out/results.json`` for a benchmark run; return the trials that ran.
 
     The file holds the benchmark's name, the date, its ``settings``, the machine, the wall
     time since ``started`` (a ``time.perf_counter()`` value), the error records, and the trial
     records (or, without ``keep_trials``, only their ``wall_s``: for records too long to repeat).
+    A ``report_only`` pass re-renders stored trials without running them: it keeps the stored
+    file's date and wall time, which belong to the run that produced the trials.
     """
     import time
 
@@ -239,6 +242,10 @@ def write_results(
         "wall_s": time.perf_counter() - started,
         "errors": [r for r in records if "error" in r],
     }
+    stored = read_json(Path(out) / "results.json", {}) if report_only else {}
+    for key in ("date", "wall_s"):
+        if key in stored:
+            results[key] = stored[key]
     if keep_trials:
         results["trials"] = trials
     else:
