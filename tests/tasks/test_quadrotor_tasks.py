@@ -139,3 +139,22 @@ def test_delta_task_holds_the_pwm_starts_at_hover_and_measures_the_held_input():
     assert run.trajectories.states[0, -1, 0] > 0.0  # 20 pwm above hover: climbing
     top = run_episodes(task, ConstantController(10.0), starts[:1], 30).transitions
     assert top.next_state[:, held].max() == 255.0
+
+
+def test_delta_tanh2_cost_is_the_tanh2_altitude_cost_plus_the_increment_penalty():
+    from loopfit.tasks.costs import SumCost, Tanh2Cost
+
+    task = make_task("quadrotor-altitude-delta-tanh2")
+    starts = task.test_start_states()
+    increments = np.array([[10.0], [0.0], [-3.0]])
+    width = np.arctanh(np.sqrt(0.95)) / quad_tasks.ALTITUDE_TOLERANCE_M
+    by_hand = 0.01 * np.tanh(np.abs(starts[:, 0]) * width) ** 2
+    by_hand += quad_tasks.INCREMENT_PENALTY * (increments[:, 0] / 10.0) ** 2
+    np.testing.assert_allclose(task.cost(starts, increments, starts, None), by_hand)
+    assert task.cost(starts[1:2], np.zeros((1, 1)), starts[1:2], None)[0] == 0.0
+    at_tolerance = starts[1:2].copy()
+    at_tolerance[0, 0] = quad_tasks.ALTITUDE_TOLERANCE_M
+    assert task.cost(at_tolerance, np.zeros((1, 1)), at_tolerance, None)[0] == pytest.approx(0.0095)
+    with pytest.raises(ValueError, match="one or more costs"):
+        SumCost(())
+    assert isinstance(task.cost.terms[0], Tanh2Cost)

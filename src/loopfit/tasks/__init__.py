@@ -16,7 +16,14 @@ from loopfit.tasks import pole as _pole  # noqa: F401
 from loopfit.tasks import quadrotor as _quadrotor  # noqa: F401
 from loopfit.tasks import underwater_vehicle as _underwater_vehicle  # noqa: F401
 from loopfit.tasks.base import Task
-from loopfit.tasks.costs import AvoidanceCost, Cost, MinimumTimeCost, QuadraticCost, Tanh2Cost
+from loopfit.tasks.costs import (
+    AvoidanceCost,
+    Cost,
+    MinimumTimeCost,
+    QuadraticCost,
+    SumCost,
+    Tanh2Cost,
+)
 from loopfit.tasks.from_gym import GymPlant, RewardCost, task_from_gym, taxi_env_id
 from loopfit.tasks.gym_env import TaskEnv, TaskVectorEnv, env_id, register_envs
 from loopfit.tasks.noise import GaussianNoise, UniformNoise
@@ -34,6 +41,7 @@ __all__ = [
     "MinimumTimeCost",
     "QuadraticCost",
     "RewardCost",
+    "SumCost",
     "Tanh2Cost",
     "Task",
     "TaskEnv",

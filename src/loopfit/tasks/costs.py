@@ -154,3 +154,23 @@ class Tanh2Cost:
         error = np.abs(np.asarray(state)[:, list(indices)] - targets)
         width = np.arctanh(np.sqrt(0.95)) / mus
         return self.scale * np.mean(np.tanh(error * width) ** 2, axis=1)
+
+
+@dataclass(frozen=True)
+class SumCost:
+    """c = the sum of ``terms``' costs: a state cost and an input penalty, say.
+
+    ``quadrotor-altitude-delta-tanh2`` adds a quadratic penalty on the pwm increment (a
+    :class:`QuadraticCost` on the action alone) to a :class:`Tanh2Cost` on the altitude error.
+    """
+
+    terms: tuple[Cost, ...]
+
+    def __post_init__(self) -> None:
+        if not self.terms or not all(callable(t) for t in self.terms):
+            raise ValueError(f"SumCost.terms must be one or more costs, got {self.terms!r}")
+
+    def __call__(
+        self, state: np.ndarray, action: np.ndarray, next_state: np.ndarray, goal: Box | None
+    ) -> np.ndarray:
+        return sum(term(state, action, next_state, goal) for term in self.terms)

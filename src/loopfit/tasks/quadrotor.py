@@ -242,3 +242,43 @@ def quadrotor_altitude_delta() -> Task:
         start_input=(111.0, 131.0),
         name="quadrotor-altitude-delta",
     )
+
+
+ALTITUDE_TOLERANCE_M = 0.3
+"""``quadrotor-altitude-delta-tanh2``: the tanh^2 cost reaches 95 % of its scale 0.01 at this
+altitude error. Pilots (NFQCA, seed 0, 100 episodes): at 0.1 m the policy hovered 1.2-1.4 m
+below the set-point; at 0.3 m it reached the 0.05 m band in all three cases."""
+INCREMENT_PENALTY = 1e-3
+"""Weight of the increment penalty INCREMENT_PENALTY (delta pwm / 10)^2 of
+``quadrotor-altitude-delta-tanh2`` (seed 001's R3 penalises the input change the same way).
+Pilot: at 5e-3 the pwm moved less (total variation 195-502 pwm) and the quadrotor hovered
+0.83 m low."""
+
+
+@register_task("quadrotor-altitude-delta-tanh2")
+def quadrotor_altitude_delta_tanh2() -> Task:
+    """``quadrotor-altitude-delta`` with seed 000's tanh^2 cost and an increment penalty.
+
+    c = 0.01 tanh^2(abs(z_err) w) + INCREMENT_PENALTY (delta pwm / 10)^2, w set so that the
+    first term reaches 95 % of 0.01 at abs(z_err) = :data:`ALTITUDE_TOLERANCE_M`
+    (:class:`~loopfit.tasks.costs.Tanh2Cost`, SPECS.md sect. 1): unlike R1's
+    K_z (1 - exp(-abs(z_err))), which is nearly linear near the set-point, the tanh^2 cost
+    rises steeply within the tolerance, and the penalty on the increment discourages the
+    bang-bang pwm of the learners on ``quadrotor-altitude-delta`` (docs/benchmarks.md).
+    """
+    from loopfit.tasks.costs import QuadraticCost, SumCost, Tanh2Cost
+
+    task = quadrotor_altitude_delta()
+    n = task.plant.state_dim
+    cost = SumCost(
+        (
+            Tanh2Cost(index=task.plant.state_index("z_err"), mu=ALTITUDE_TOLERANCE_M, scale=0.01),
+            QuadraticCost(state_weights=(0.0,) * n, input_weights=(INCREMENT_PENALTY / 100.0,)),
+        )
+    )
+    return dataclasses.replace(
+        task,
+        name="quadrotor-altitude-delta-tanh2",
+        description="quadrotor altitude through pwm increments, tanh^2 cost, increment penalty",
+        cost=cost,
+    )
