@@ -107,9 +107,9 @@ the delta settings (docs/benchmarks.md): NFQ's per-action network (the ``NFQ`` r
 collapsed on the delta task, its outputs fell to about 1e-24 for every action, so the greedy
 choice was the first action (-10) and the quadrotor fell (at gamma 0.98 and 0.995); the
 state-action network with 2 iterations per episode and 10 % random increments keeps all three
-cases in the air. NFQCA ended 1.12 m below the set-point at gamma 0.98 and 0.40 m at 0.995. ``NFQCA delta
-tanh2`` is NFQCA delta on ``quadrotor-altitude-delta-tanh2`` (the tanh^2 altitude cost with
-an increment penalty)."""
+cases in the air. NFQCA ended 1.12 m below the set-point at gamma 0.98 and 0.40 m at 0.995.
+``NFQCA delta tanh2`` is NFQCA delta on ``quadrotor-altitude-delta-tanh2`` (the tanh^2
+altitude cost with an increment penalty)."""
 
 
 PEERS: dict[str, str] = {
