@@ -228,9 +228,10 @@ def quadrotor_altitude_delta() -> Task:
     change in [-10, 10] for continuous learners) and the pwm is held between cycles, clipped to
     0..255 (:func:`loopfit.tasks.integrating.with_integrating_input`); the held pwm joins the
     state and the observation as ``pwm_held``. Why: with the pwm itself as the action, one
-    cycle's choice moves the quadrotor too little for NFQ's Q values to tell the nine levels
-    apart near hover (docs/benchmarks.md); an increment persists, so its effect on the cost is
-    some fifty times larger, and the held pwm integrates the error as a PI's integral does.
+    cycle's choice moves the quadrotor little; an increment persists, so its effect on the cost
+    is some fifty times larger, and the held pwm integrates the error as a PI's integral does.
+    (What stopped NFQ on ``quadrotor-altitude`` turned out to be a collapse of its per-action
+    outputs, docs/benchmarks.md; with the state-action network it flies this task.)
     Training episodes start with the pwm in [111, 131]; seed 001's three test cases start at
     the hover pwm 121. Cost R1 of the base state (:class:`AltitudeCost`).
     """
