@@ -100,6 +100,10 @@ LEARNERS: dict[str, tuple[str, dict]] = {
         },
     ),
 }
+LEARNERS["NFQ delta tanh2"] = (
+    "quadrotor-altitude-delta-tanh2",
+    {**LEARNERS["NFQ delta"][1], "gamma": 0.995},
+)
 LEARNERS["NFQCA delta tanh2"] = ("quadrotor-altitude-delta-tanh2", LEARNERS["NFQCA delta"][1])
 """The learners of the study. ``NFQ delta`` and ``NFQCA delta`` choose pwm increments
 (``quadrotor-altitude-delta``), the others the pwm. Pilots (seed 0, 100 episodes) that chose
@@ -109,7 +113,8 @@ choice was the first action (-10) and the quadrotor fell (at gamma 0.98 and 0.99
 state-action network with 2 iterations per episode and 10 % random increments keeps all three
 cases in the air. NFQCA ended 1.12 m below the set-point at gamma 0.98 and 0.40 m at 0.995.
 ``NFQCA delta tanh2`` is NFQCA delta on ``quadrotor-altitude-delta-tanh2`` (the tanh^2
-altitude cost with an increment penalty)."""
+altitude cost with an increment penalty), ``NFQ delta tanh2`` NFQ delta there at gamma 0.995
+(pilot: at gamma 0.98 it fell in all three cases)."""
 
 
 PEERS: dict[str, str] = {
