@@ -328,16 +328,24 @@ def plot_comparison(
     rows = len(names) + len(inputs)
     fig, axes = _subplots(rows, 1, figsize=(8, 1.8 * rows + 0.6), sharex=True)
     axes = np.atleast_1d(axes)
-    for label, traj in trajectories.items():
+    # the default cycle has 10 colours; beyond that each controller keeps a colour of its own
+    colours = matplotlib.colormaps["tab10" if len(trajectories) <= 10 else "tab20"].colors
+    for k, (label, traj) in enumerate(trajectories.items()):
         t = traj.time_s
+        colour = colours[k % len(colours)]
         for i in range(len(names)):
-            axes[i].plot(t, traj.states[episode, :, i], lw=1.2, label=label)
+            axes[i].plot(t, traj.states[episode, :, i], lw=1.2, label=label, color=colour)
         for j in range(len(inputs)):
             axes[len(names) + j].step(
-                t[:-1], traj.actions[episode, :, j], where="post", lw=1.0, label=label
+                t[:-1],
+                traj.actions[episode, :, j],
+                where="post",
+                lw=1.0,
+                label=label,
+                color=colour,
             )
     _mark_goal_and_label(task, axes, names + inputs)
-    axes[0].legend(loc="upper right", fontsize=8)
+    axes[0].legend(loc="upper right", fontsize=8, ncol=1 if len(trajectories) <= 6 else 3)
     axes[-1].set_xlabel("time [s]")
     start = next(iter(trajectories.values())).states[episode, 0]
     shown = ", ".join(
