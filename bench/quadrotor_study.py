@@ -65,6 +65,20 @@ _NFQ = {
 }
 # seed 001 sect. 4.3.1: "the use of L2 regularization of the critic networks was therefore omitted"
 _DDPG = {"learner": "ddpg", "iterations_per_episode": 1, "options": {"critic_weight_decay": 0.0}}
+# the integrating output (pwm increments, quadrotor-altitude-delta), see LEARNERS' note
+_NFQ_DELTA = {
+    "gamma": 0.98,
+    "iterations_per_episode": 2,
+    "epsilon": 0.1,
+    "nfq": {"reinitialise": True, "hidden": [20, 20], "hint_to_goal_repeat": 0},
+}
+_NFQCA_DELTA = {
+    "learner": "nfqca",
+    "gamma": 0.995,
+    "iterations_per_episode": 1,
+    "epsilon": 0.15,
+    "options": {"reinitialise": True, "exploration_noise": "uniform"},
+}
 LEARNERS: dict[str, tuple[str, dict]] = {
     "DDPG R2": ("quadrotor-altitude-r2", _DDPG),
     "DDPG R3": ("quadrotor-altitude-r3", _DDPG),
@@ -79,32 +93,11 @@ LEARNERS: dict[str, tuple[str, dict]] = {
             "options": {"reinitialise": True},
         },
     ),
-    # the integrating output (pwm increments, quadrotor-altitude-delta), see the note below
-    "NFQ delta": (
-        "quadrotor-altitude-delta",
-        {
-            "gamma": 0.98,
-            "iterations_per_episode": 2,
-            "epsilon": 0.1,
-            "nfq": {"reinitialise": True, "hidden": [20, 20], "hint_to_goal_repeat": 0},
-        },
-    ),
-    "NFQCA delta": (
-        "quadrotor-altitude-delta",
-        {
-            "learner": "nfqca",
-            "gamma": 0.995,
-            "iterations_per_episode": 1,
-            "epsilon": 0.15,
-            "options": {"reinitialise": True, "exploration_noise": "uniform"},
-        },
-    ),
+    "NFQ delta": ("quadrotor-altitude-delta", _NFQ_DELTA),
+    "NFQCA delta": ("quadrotor-altitude-delta", _NFQCA_DELTA),
+    "NFQ delta tanh2": ("quadrotor-altitude-delta-tanh2", {**_NFQ_DELTA, "gamma": 0.995}),
+    "NFQCA delta tanh2": ("quadrotor-altitude-delta-tanh2", _NFQCA_DELTA),
 }
-LEARNERS["NFQ delta tanh2"] = (
-    "quadrotor-altitude-delta-tanh2",
-    {**LEARNERS["NFQ delta"][1], "gamma": 0.995},
-)
-LEARNERS["NFQCA delta tanh2"] = ("quadrotor-altitude-delta-tanh2", LEARNERS["NFQCA delta"][1])
 """The learners of the study. ``NFQ delta`` and ``NFQCA delta`` choose pwm increments
 (``quadrotor-altitude-delta``), the others the pwm. Pilots (seed 0, 100 episodes) that chose
 the delta settings (docs/benchmarks.md): NFQ's per-action network (the ``NFQ`` row's form)
@@ -226,7 +219,7 @@ def _controller(record: dict) -> Controller:
 def fly_cases(label: str, task_name: str, controller) -> tuple[dict, object]:
     """The controller on seed 001's three cases: per-case figures and the trajectories."""
     from loopfit.compare import compare
-    from loopfit.metrics import trajectory_metrics
+    from loopfit.metrics import applied_inputs, trajectory_metrics
     from loopfit.tasks import make_task
 
     task = make_task(task_name)
@@ -239,12 +232,10 @@ def fly_cases(label: str, task_name: str, controller) -> tuple[dict, object]:
         for case, m, f in zip(CASES, metrics, failed, strict=True)
     }
     base = make_task("quadrotor-altitude").plant.state_dim
-    states = row.trajectories.states
-    applied = row.trajectories.actions  # the pwm; the held pwm where actions are increments
-    if held is not None:
-        applied = states[:, 1:, task.plant.state_index(held)][:, :, None]
     trajectories = dataclasses.replace(
-        row.trajectories, states=states[:, :, :base], actions=applied
+        row.trajectories,
+        states=row.trajectories.states[:, :, :base],
+        actions=applied_inputs(task, row.trajectories, held),  # the pwm, also for increments
     )
     return cases, trajectories
 

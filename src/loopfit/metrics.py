@@ -150,6 +150,17 @@ def response_metrics(
     )
 
 
+def applied_inputs(
+    task: Task, trajectories: Trajectories, input_variable: str | None = None
+) -> np.ndarray:
+    """The inputs (n, T, m) the plant received: the actions, or, with ``input_variable``, that
+    state variable after each cycle (n, T, 1), where the actions are increments of a held input
+    (``pwm_held`` of :func:`loopfit.tasks.integrating.with_integrating_input`)."""
+    if input_variable is None:
+        return trajectories.actions
+    return trajectories.states[:, 1:, task.plant.state_index(input_variable), None]
+
+
 def trajectory_metrics(
     task: Task,
     trajectories: Trajectories,
@@ -165,14 +176,11 @@ def trajectory_metrics(
     :func:`loopfit.tasks.integrating.with_integrating_input`).
     """
     index = task.plant.state_index(variable)
-    held = None if input_variable is None else task.plant.state_index(input_variable)
     goal = _target(task, index, target)
+    inputs = applied_inputs(task, trajectories, input_variable)
     out = []
     for k, length in enumerate(trajectories.lengths):
         y = trajectories.states[k, : length + 1, index]
-        if held is None:
-            u = trajectories.actions[k, :length]
-        else:
-            u = trajectories.states[k, 1 : length + 1, held]
+        u = inputs[k, :length]
         out.append(response_metrics(trajectories.time_s[: length + 1], y, goal, u))
     return out
