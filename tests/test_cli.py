@@ -85,6 +85,45 @@ def test_learn_sets_nfq_options_beyond_the_flags(tmp_path):
     assert bad.exit_code == 2 and "unknown NFQConfig option" in bad.output
 
 
+def test_learn_reads_a_config_file_under_the_flags_given_and_set(tmp_path):
+    from loopfit.experiment import LearnConfig
+
+    settings = tmp_path / "settings.yaml"
+    settings.write_text(
+        "task: pole-balance\nepisodes: 3\niterations_per_episode: 2\n"
+        "nfq:\n  average: 2\n  hidden: [4]\n  rprop:\n    epochs: 4\n"
+    )
+    out = tmp_path / "run"
+    args = ["learn", "pole-balance", "--config", str(settings), "--episodes", "1"]
+    args += ["--set", "rprop.epochs=3", "--no-plots", "--out", str(out)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    config = LearnConfig.load(out / "config.yaml")
+    assert config.episodes == 1  # the flag given beats the file
+    assert config.iterations_per_episode == 2  # the file beats the flag's default (3)
+    assert config.nfq.average == 2 and tuple(config.nfq.hidden) == (4,)
+    assert config.nfq.rprop.epochs == 3  # --set beats the file
+    assert config.nfq.hint_to_goal_repeat == 100  # untouched flags keep their defaults
+
+
+def test_learn_config_file_errors_name_the_file_and_the_problem(tmp_path):
+    def learn_with(text: str | None) -> str:
+        path = tmp_path / "settings.yaml"
+        if text is not None:
+            path.write_text(text)
+        args = ["learn", "pole-balance", "--config", str(path), "--out", str(tmp_path / "r")]
+        result = runner.invoke(app, args)
+        assert result.exit_code == 2
+        return result.output
+
+    assert "is for task 'cartpole-swingup'" in learn_with("task: cartpole-swingup\n")
+    assert "unknown LearnConfig option(s) ['iterations']" in learn_with("iterations: 2\n")
+    assert "must hold a mapping" in learn_with("- 1\n- 2\n")
+    assert "not valid YAML" in learn_with("nfq: [\n")
+    (tmp_path / "settings.yaml").unlink()
+    assert "cannot read --config" in learn_with(None)
+
+
 def test_learn_passes_the_discount_of_gamma_to_the_learner(tmp_path, monkeypatch):
     import loopfit.experiment.run as run_module
 

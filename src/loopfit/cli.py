@@ -79,8 +79,81 @@ def _parse_settings(items: list[str]) -> dict:
     return settings
 
 
+_FLAG_KEYS: dict[str, tuple[str, ...]] = {
+    "episodes": ("episodes",),
+    "seed": ("seed",),
+    "iterations": ("iterations_per_episode",),
+    "epsilon": ("epsilon",),
+    "gamma": ("gamma",),
+    "train_cycles": ("train_cycles",),
+    "prior": ("prior",),
+    "prior_episodes": ("prior_episodes",),
+    "initial_data": ("initial_data",),
+    "learner": ("learner",),
+    "episodes_per_round": ("episodes_per_round",),
+    "greedy_per_round": ("greedy_per_round",),
+    "growing_starts": ("growing_starts",),
+    "hidden": ("nfq", "hidden"),
+    "epochs": ("nfq", "rprop", "epochs"),
+    "htg": ("nfq", "hint_to_goal_repeat"),
+    "qmin": ("nfq", "qmin"),
+    "reinit": ("nfq", "reinitialise"),
+}
+"""Each `loopfit learn` flag's place in a LearnConfig mapping (``nfq.rprop.epochs``, ...)."""
+
+
+def _read_config_file(path: Path, task: str) -> dict:
+    """A YAML mapping of LearnConfig settings (bench/configs/*.yaml), checked against TASK."""
+    import yaml
+
+    try:
+        settings = yaml.safe_load(path.read_text())
+    except OSError as e:
+        _fail(f"cannot read --config {path}: {e.strerror or e}")
+    except yaml.YAMLError as e:
+        _fail(f"--config {path} is not valid YAML: {e}")
+    settings = settings or {}
+    if not isinstance(settings, dict):
+        _fail(f"--config {path} must hold a mapping of LearnConfig settings, got {settings!r}")
+    named = settings.pop("task", task)
+    if named != task:
+        _fail(f"--config {path} is for task {named!r}, but the command names {task!r}")
+    return settings
+
+
+def _learn_settings(
+    ctx: typer.Context, flags: dict[str, object], file_settings: dict, options: dict
+) -> dict:
+    """LearnConfig settings from the flags, a config file and ``--set``, in rising precedence.
+
+    Flags left at their defaults give way to the file; flags given on the command line
+    override it; ``--set`` values override both (for NFQ inside ``nfq``, for the other
+    learners inside ``options``).
+    """
+    from loopfit.experiment.config import merged_settings
+
+    defaults: dict = {}
+    given: dict = {}
+    for name, value in flags.items():
+        source = ctx.get_parameter_source(name)  # click's ParameterSource (typer may vendor it)
+        at_default = source is None or source.name in ("DEFAULT", "DEFAULT_MAP")
+        target = defaults if at_default else given
+        *parents, leaf = _FLAG_KEYS[name]
+        node = target
+        for parent in parents:
+            node = node.setdefault(parent, {})
+        node[leaf] = value
+    settings = merged_settings(merged_settings(defaults, file_settings), given)
+    key = "nfq" if settings["learner"] == "nfq" else "options"
+    settings[key] = merged_settings(settings.get(key) or {}, options)
+    if settings.get("prior") is not None:
+        settings["prior_episodes"] = max(settings.get("prior_episodes") or 0, 1)
+    return settings
+
+
 @app.command("learn")
 def learn_command(
+    ctx: typer.Context,
     task: Annotated[str, typer.Argument(help="registered task, see `loopfit tasks`")],
     episodes: Annotated[int, typer.Option(min=1, help="training episodes")] = 500,
     seed: Annotated[int, typer.Option(help="seed of weights, starts and exploration")] = 0,
@@ -147,6 +220,14 @@ def learn_command(
     growing_starts: Annotated[
         int, typer.Option(min=0, help="episodes over which the start set grows to full size")
     ] = 0,
+    config_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--config",
+            help="YAML of LearnConfig settings (as bench/configs/*.yaml); flags given on the "
+            "command line and --set override it",
+        ),
+    ] = None,
 ) -> None:
     """Learn a controller for TASK with a batch learner and iterative collection (or offline)."""
     from loopfit.experiment import LearnConfig, learn
@@ -158,38 +239,31 @@ def learn_command(
     except KeyError as e:
         _fail(str(e.args[0]))
     out = out or Path("runs") / task
-    settings = _parse_settings(option or [])
-    nfq_settings = {
+    flags = {
+        "episodes": episodes,
+        "seed": seed,
+        "iterations": iterations,
+        "epsilon": epsilon,
+        "gamma": gamma,
+        "train_cycles": train_cycles,
+        "prior": prior,
+        "prior_episodes": prior_episodes,
+        "initial_data": None if initial_data is None else str(initial_data),
+        "learner": learner,
+        "episodes_per_round": episodes_per_round,
+        "greedy_per_round": greedy_per_round,
+        "growing_starts": growing_starts,
         "hidden": list(_parse_hidden(hidden)),
-        "rprop": {"epochs": epochs},
-        "hint_to_goal_repeat": htg,
+        "epochs": epochs,
+        "htg": htg,
         "qmin": qmin,
-        "reinitialise": reinit,
+        "reinit": reinit,
     }
-    if learner == "nfq":
-        from loopfit.experiment.config import merged_settings
-
-        nfq_settings = merged_settings(nfq_settings, settings)
+    file_settings = {} if config_file is None else _read_config_file(config_file, task)
+    settings = _learn_settings(ctx, flags, file_settings, _parse_settings(option or []))
     try:
-        config = LearnConfig(
-            task=task,
-            episodes=episodes,
-            seed=seed,
-            iterations_per_episode=iterations,
-            epsilon=epsilon,
-            gamma=gamma,
-            train_cycles=train_cycles,
-            prior=prior,
-            prior_episodes=prior_episodes if prior is None else max(prior_episodes, 1),
-            initial_data=None if initial_data is None else str(initial_data),
-            learner=learner,
-            options={} if learner == "nfq" else settings,
-            episodes_per_round=episodes_per_round,
-            greedy_per_round=greedy_per_round,
-            growing_starts=growing_starts,
-            nfq=LearnConfig.from_dict({"nfq": nfq_settings}).nfq,
-        )
-    except ValueError as e:
+        config = LearnConfig.from_dict({**settings, "task": task})
+    except (TypeError, ValueError) as e:
         _fail(str(e))
     if data is not None:
         from loopfit.experiment import learn_offline
@@ -212,7 +286,7 @@ def learn_command(
         bar = None
         if progress is not None:
             bar = progress.add_task(
-                "episode", total=episodes, cost="-", successes="0", first="-", best="-"
+                "episode", total=config.episodes, cost="-", successes="0", first="-", best="-"
             )
 
         def on_episode(r) -> None:
