@@ -15,6 +15,12 @@ set's +-0.3 V per cycle.
 (:data:`TANH2_COST`) and ``--hindsight N`` adds N hindsight set-point copies of every episode;
 the recorded run with both is ``bench/results/nfq-dcmotor-offline-tanh2-hindsight``.
 
+``--fqe N`` chooses one of the tested iterations without the plant: Fitted Q Evaluation
+(:mod:`loopfit.learn.fqe`, N iterations) estimates each tested policy's path cost from the same
+transitions and the test starts, and the cheapest estimate is the trial's choice (the row
+"iteration chosen by FQE"; beside it the row of the iteration that was best on the tests, which
+no offline rule can know).
+
 Figures per controller, on two test sets: ``dcmotor-speed`` (``--test-starts`` of its test
 starts, at rest, set-points in [-1, 1] rad/s, loads in [-0.02, 0.02] N m, 300 cycles) and
 ``dcmotor-speed-tracking`` (the set-point steps every 100 cycles, seed 002 fig. 11): the mean
@@ -86,6 +92,7 @@ def run_trial(
     cost: str = "minimum-time",
     hindsight: int = 0,
     tanh2_mu: float = TANH2_COST.mu,
+    fqe_iterations: int = 0,
 ) -> dict:
     """NFQ offline on ``episodes`` random episodes, tested after each of ``iterations``.
 
@@ -94,6 +101,8 @@ def run_trial(
     ``hindsight`` > 0 adds that many hindsight set-point copies of every episode
     (:func:`loopfit.data.relabel.hindsight_set_points`, strategy "random"): more patterns from
     the same interaction, which the reported interaction time does not count twice.
+    ``fqe_iterations`` > 0 ranks the tested policies by Fitted Q Evaluation on the same data
+    (:func:`loopfit.learn.fqe.rank_policies`) and records the estimates and the choice.
     """
     from loopfit.benchmarking import random_episodes
     from loopfit.data.relabel import hindsight_set_points, relabel
@@ -121,23 +130,34 @@ def run_trial(
             rng=np.random.default_rng(seed),
         )
     nfq = NFQ(task, NFQConfig(hidden=tuple(hidden), **NFQ_OPTIONS), seed=seed)
-    tested = {}
+    tested, policies = {}, {}
     for k in range(1, max(iterations) + 1):
         nfq.iterate(data, 1)
         if k in iterations:
-            controller = nfq.controller()
+            controller = policies[str(k)] = nfq.controller()
             tested[str(k)] = {
                 "regulation": tracking_figures("dcmotor-speed", controller, n_starts),
                 "tracking": tracking_figures("dcmotor-speed-tracking", controller, n_starts),
             }
-    return {
+    record = {
         "seed": seed,
         "episodes": episodes,
         "interaction_s": interaction_s,
         "patterns": len(data),
         "iterations": tested,
-        "wall_s": time.perf_counter() - started,
     }
+    if fqe_iterations:
+        from loopfit.learn.fqe import rank_policies
+
+        fqe_started = time.perf_counter()
+        starts = task.test_start_states(n_starts)
+        ranking = rank_policies(task, data, policies, fqe_iterations, seed=seed, states=starts)
+        record["fqe"] = {
+            "estimates": dict(ranking),
+            "chosen": ranking[0][0],
+            "wall_s": time.perf_counter() - fqe_started,
+        }
+    return {**record, "wall_s": time.perf_counter() - started}
 
 
 def pi_rows(n_starts: int) -> dict:
@@ -168,8 +188,14 @@ def table(results: dict) -> str:
     lines.append(f"| PI (GA-tuned) | designed | {cells(results['pi'])} |")
     for key, row in results["rows"].items():
         b, k = key.split("@")
+        if k == "fqe":
+            which = f"iteration chosen by FQE ({', '.join(row['picked'])})"
+        elif k == "best-test":
+            which = f"iteration best on the tests ({', '.join(row['picked'])})"
+        else:
+            which = f"{k} iterations"
         lines.append(
-            f"| NFQ, {k} iterations, median of {row['trials']} | {b} random episodes "
+            f"| NFQ, {which}, median of {row['trials']} | {b} random episodes "
             f"({row['interaction_s']:.0f} s) | {cells(row)} |"
         )
     return "\n".join(lines)
@@ -187,15 +213,42 @@ def summarise(records: list[dict], budgets: tuple[int, ...], iterations: tuple) 
             rows[f"{b}@{k}"] = {
                 "trials": len(tested),
                 "interaction_s": float(np.mean([r["interaction_s"] for r in done])),
-                **{
-                    part: {
-                        key: float(np.median([t[part][key] for t in tested]))
-                        for key in tested[0][part]
-                    }
-                    for part in ("regulation", "tracking")
-                },
+                **_median_figures(tested),
             }
+        _add_choice_rows(rows, b, [r for r in done if "fqe" in r])
     return rows
+
+
+def _median_figures(tested: list[dict]) -> dict:
+    return {
+        part: {key: float(np.median([t[part][key] for t in tested])) for key in tested[0][part]}
+        for part in ("regulation", "tracking")
+    }
+
+
+def _best_on_tests(record: dict) -> str:
+    """The tested iteration with the fewest regulation cycles outside the tolerance."""
+    tested = record["iterations"]
+    return min(tested, key=lambda k: tested[k]["regulation"]["cycles_outside"])
+
+
+def _add_choice_rows(rows: dict, budget: int, chosen_by_fqe: list[dict]) -> None:
+    """Rows ``"<episodes>@fqe"`` (FQE's choice per trial) and ``"<episodes>@best-test"`` (the
+    iteration best on the tests, :func:`_best_on_tests`: what no offline rule sees)."""
+    if not chosen_by_fqe:
+        return
+    interaction_s = float(np.mean([r["interaction_s"] for r in chosen_by_fqe]))
+    for label, picks in (
+        ("fqe", [r["fqe"]["chosen"] for r in chosen_by_fqe]),
+        ("best-test", [_best_on_tests(r) for r in chosen_by_fqe]),
+    ):
+        figures = [r["iterations"][k] for r, k in zip(chosen_by_fqe, picks, strict=True)]
+        rows[f"{budget}@{label}"] = {
+            "trials": len(chosen_by_fqe),
+            "interaction_s": interaction_s,
+            "picked": picks,
+            **_median_figures(figures),
+        }
 
 
 def main() -> None:
@@ -229,11 +282,20 @@ def main() -> None:
         default=",".join(map(str, BUDGETS)),
         help=f"episodes of random data per trial, comma-separated, each at most {max(BUDGETS)}",
     )
+    parser.add_argument(
+        "--fqe",
+        type=int,
+        default=0,
+        help="choose among the tested iterations by Fitted Q Evaluation with this many "
+        "iterations (0: off)",
+    )
     parser.add_argument("--quick", action="store_true", help="1 trial, 3 iterations")
     args = parser.parse_args()
     if args.quick:
         args.trials, args.iterations, args.test_starts = 1, "3", 20
         args.out = args.out.with_name(args.out.name + "-quick")
+    if args.fqe < 0:
+        parser.error(f"--fqe must be an iteration count >= 0, got {args.fqe}")
     if not (np.isfinite(args.tanh2_mu) and args.tanh2_mu > 0):
         parser.error(f"--tanh2-mu must be a positive error in rad/s, got {args.tanh2_mu!r}")
     hidden = tuple(int(h) for h in args.hidden.split(","))
@@ -251,13 +313,25 @@ def main() -> None:
         "cost": args.cost if args.cost == "minimum-time" else f"tanh2 mu={args.tanh2_mu}",
         "hindsight": args.hindsight,
     }
+    if args.fqe:  # absent when off, so that runs recorded before the option stay valid
+        settings["fqe"] = args.fqe
     stored = read_json(path, {})
     records = stored.get("per_trial", []) if stored.get("settings") == settings else []
     done = {(r["seed"], r["episodes"]) for r in records}
     jobs = [
         (
             (s, b),
-            (s, b, iterations, hidden, args.test_starts, args.cost, args.hindsight, args.tanh2_mu),
+            (
+                s,
+                b,
+                iterations,
+                hidden,
+                args.test_starts,
+                args.cost,
+                args.hindsight,
+                args.tanh2_mu,
+                args.fqe,
+            ),
         )
         for s in range(args.trials)
         for b in budgets

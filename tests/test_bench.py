@@ -267,3 +267,31 @@ def test_the_quadrotor_pid_behind_the_increments_flies_like_the_pid_and_serves_a
         assert abs(stepped[case]["steady_state_error"]) < 0.01  # the PID's is under 0.008 m
     for case in (study.CASES[0], study.CASES[2]):  # seen: 0.45 / 0.57 s against 0.45 / 0.58 s
         assert abs(stepped[case]["rise_time_s"] - direct[case]["rise_time_s"]) < 0.05
+
+
+def test_dc_motor_rows_of_the_iteration_fqe_chose_and_of_the_best_on_the_tests():
+    bench = _load("nfq_dcmotor_offline")
+
+    def figures(outside: float) -> dict:
+        part = {"mae_rad_s": outside / 1000, "steady_mae_rad_s": 0.01, "cycles_outside": outside}
+        return {"regulation": part, "tracking": part}
+
+    records = [
+        {
+            "seed": seed,
+            "episodes": 50,
+            "interaction_s": 250.0,
+            "iterations": {"60": figures(a), "90": figures(b)},
+            "fqe": {"estimates": {}, "chosen": chosen},
+        }
+        for seed, (a, b, chosen) in enumerate([(50.0, 70.0, "90"), (80.0, 40.0, "90")])
+    ]
+    rows = bench.summarise(records, (50,), (60, 90))
+    assert rows["50@fqe"]["picked"] == ["90", "90"]
+    assert rows["50@fqe"]["regulation"]["cycles_outside"] == 55.0  # median of 70 and 40
+    assert rows["50@best-test"]["picked"] == ["60", "90"]
+    assert rows["50@best-test"]["regulation"]["cycles_outside"] == 45.0  # of 50 and 40
+    pi = figures(60.0)
+    text = bench.table({"pi": pi, "rows": rows})
+    assert "iteration chosen by FQE (90, 90), median of 2" in text
+    assert "iteration best on the tests (60, 90)" in text

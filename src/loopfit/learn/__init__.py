@@ -7,6 +7,8 @@ plant model) and ``NFPI`` (fitted policy iteration, model-based or with rollouts
 ``nfpi``). The online baselines ``QLearning``, ``SARSA``, ``RBFQLearning``, ``REINFORCE`` and
 ``DDPG`` (``qlearning``, ``sarsa``, ``rbfq``, ``reinforce``, ``ddpg``) are
 :class:`~loopfit.learn.online.OnlineLearner` s of the same loop (docs/online.md).
+``FittedQEvaluation`` (:mod:`loopfit.learn.fqe`) estimates a given policy's path cost from
+stored transitions, to choose among offline policies (:func:`rank_policies`).
 """
 
 from loopfit.control.tabular import TabularPolicy
@@ -14,6 +16,7 @@ from loopfit.learn.base import BatchLearner
 from loopfit.learn.ddpg import DDPG, DDPGConfig
 from loopfit.learn.discretise import DiscretiserSettings, StateDiscretiser
 from loopfit.learn.fitting import AdamConfig, AdamFitter, FitResult, RpropConfig, RpropFitter
+from loopfit.learn.fqe import FittedQEvaluation, evaluate_offline, rank_policies
 from loopfit.learn.lookahead import LookAheadController
 from loopfit.learn.network import MLP, MLPSpec
 from loopfit.learn.nfq import NFQ, GreedyQController, NFQConfig, q_all_actions
@@ -42,6 +45,7 @@ __all__ = [
     "DDPGConfig",
     "DiscretiserSettings",
     "FitResult",
+    "FittedQEvaluation",
     "GaussianNoise",
     "GreedyQController",
     "LookAheadController",
@@ -65,7 +69,9 @@ __all__ = [
     "StateDiscretiser",
     "TabularConfig",
     "TabularPolicy",
+    "evaluate_offline",
     "learner_class",
     "make_learner",
     "q_all_actions",
+    "rank_policies",
 ]

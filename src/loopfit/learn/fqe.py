@@ -1,0 +1,128 @@
+"""Fitted Q Evaluation: the path cost of a given policy, estimated from stored transitions.
+
+Offline NFQ (``loopfit learn --data``) yields one policy per iteration and, without a plant,
+no test to choose among them; the DC motor's figures are not monotone in the iterations
+(docs/benchmarks.md). Fitted Q Evaluation (FQE; Le, Voloshin & Yue 2019, "Batch policy learning
+under constraints", ICML, sect. 4; Paine et al. 2020, "Hyperparameter selection for offline
+reinforcement learning", for its use in choosing among offline policies) estimates a policy's
+value from the same transitions: it is NFQ with the successor valued under the policy instead
+of the best action,
+
+    target = c + gamma * Q(s', pi(s'))     (C- on failure, c when goal-terminal),
+
+fitted by the same batch supervised step. After k iterations Q(s, pi(s)) approximates the
+policy's discounted path cost over k cycles from s. :func:`rank_policies` orders candidate
+policies by that estimate averaged over start states (the task's test starts by default: their
+distribution is part of the task, not interaction).
+
+Hint-to-goal is off by default: a hint claims zero path cost at the goal, which holds for a
+policy that stays there, not for every policy evaluated.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import replace
+
+import numpy as np
+
+from loopfit.control.base import DiscreteController
+from loopfit.data.transitions import Transitions
+from loopfit.learn.base import bootstrapped_targets, collapsed_share
+from loopfit.learn.nfq import NFQ, NFQConfig
+from loopfit.tasks.base import Task
+
+FQE_DEFAULTS = NFQConfig(hidden=(20, 20), hint_to_goal_repeat=0, reinitialise=True)
+"""Settings of :func:`evaluate_offline` when none are given: a 20-20 sigmoid network fitted
+from fresh weights each iteration, no hints (module doc)."""
+
+
+class FittedQEvaluation(NFQ):
+    """NFQ's pattern set and fit with the successor valued under ``policy`` (module doc).
+
+    ``policy`` picks among the task's actions (a :class:`DiscreteController` on
+    ``task.actions``: a greedy NFQ policy, a tabular one, ...). :meth:`value` is the estimated
+    path cost V(s) = Q(o, pi(o)); :meth:`controller` stays NFQ's greedy policy of the fitted Q,
+    i.e. one step of policy improvement over ``policy``.
+    """
+
+    name = "fqe"
+
+    def __init__(
+        self,
+        task: Task,
+        policy: DiscreteController,
+        config: NFQConfig | None = None,
+        seed: int = 0,
+    ) -> None:
+        actions = np.asarray(getattr(policy, "actions", None))
+        if actions.shape != task.actions.shape or not np.allclose(actions, task.actions):
+            raise ValueError(
+                f"the evaluated policy must choose among the task's {task.n_actions} actions "
+                f"{task.actions.ravel().tolist()}, got {getattr(policy, 'actions', None)!r}"
+            )
+        super().__init__(task, config or FQE_DEFAULTS, seed=seed)
+        self.policy = policy
+
+    def targets(self, transitions: Transitions) -> np.ndarray:
+        """c + gamma Q(s', pi(s')) (N,), with failures and goal-terminal steps as in NFQ."""
+        next_obs = self.task.observation(transitions.next_state)
+        chosen = np.asarray(self.policy.act_index(next_obs), dtype=np.int64)
+        value = self.q_values(next_obs)[np.arange(len(chosen)), chosen]
+        self.collapsed_share = collapsed_share(transitions, value)
+        return bootstrapped_targets(self.task, transitions, value)
+
+    def value(self, states: np.ndarray) -> np.ndarray:
+        """Estimated path cost (B,) of the policy from plant states ``states`` (B, n)."""
+        obs = self.task.observation(np.asarray(states, dtype=np.float64))
+        chosen = np.asarray(self.policy.act_index(obs), dtype=np.int64)
+        return self.q_values(obs)[np.arange(len(chosen)), chosen]
+
+
+def evaluate_offline(
+    task: Task,
+    transitions: Transitions,
+    policy: DiscreteController,
+    iterations: int = 60,
+    config: NFQConfig | None = None,
+    seed: int = 0,
+    states: np.ndarray | None = None,
+) -> float:
+    """FQE's mean estimated path cost of ``policy`` from ``states`` after ``iterations``.
+
+    ``states`` defaults to the task's test starts. ``iterations`` bounds the horizon the
+    estimate covers (one cycle per iteration); with gamma 0.98, 60 iterations cover all but
+    0.98^60 = 30 % of a constant cost's weight.
+    """
+    if not isinstance(iterations, int) or iterations < 1:
+        raise ValueError(f"iterations must be an integer >= 1, got {iterations!r}")
+    fqe = FittedQEvaluation(task, policy, config, seed=seed)
+    fqe.iterate(transitions, iterations)
+    starts = task.test_start_states() if states is None else states
+    return float(np.mean(fqe.value(starts)))
+
+
+def rank_policies(
+    task: Task,
+    transitions: Transitions,
+    policies: Mapping[str, DiscreteController],
+    iterations: int = 60,
+    config: NFQConfig | None = None,
+    seed: int = 0,
+    states: np.ndarray | None = None,
+) -> list[tuple[str, float]]:
+    """``(name, estimated path cost)`` of each policy, cheapest first (:func:`evaluate_offline`
+    with the same settings, seed and start states for every one)."""
+    if not policies:
+        raise ValueError("rank_policies needs at least one policy")
+    starts = task.test_start_states() if states is None else states
+    costs = {
+        name: evaluate_offline(task, transitions, policy, iterations, config, seed, starts)
+        for name, policy in policies.items()
+    }
+    return sorted(costs.items(), key=lambda item: item[1])
+
+
+def fqe_config(**changes: object) -> NFQConfig:
+    """:data:`FQE_DEFAULTS` with ``changes`` (``fqe_config(hidden=(10,), rprop={...})``)."""
+    return replace(FQE_DEFAULTS, **changes)  # type: ignore[arg-type]
