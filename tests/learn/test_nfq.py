@@ -9,6 +9,7 @@ import torch
 from loopfit.data import Transitions
 from loopfit.learn import NFQ, NFQConfig
 from loopfit.tasks import make_task
+from transition_kinds import four_kinds
 
 Q_NEXT = 0.3  # the stubbed min_b Q(s', b)
 
@@ -16,19 +17,8 @@ Q_NEXT = 0.3  # the stubbed min_b Q(s', b)
 def _four_transitions() -> Transitions:
     """Rows: failure, goal-terminal, ordinary NoTG step, time-limit truncation."""
     s = np.zeros((4, 4))
-    return Transitions(
-        state=s,
-        action=np.full((4, 1), 10.0),
-        action_index=np.ones(4, np.int64),
-        next_state=s + 0.1,
-        cost=np.array([0.01, 0.01, 0.02, 0.01]),
-        failure=np.array([True, False, False, False]),
-        goal=np.array([False, True, False, False]),
-        terminal=np.array([True, True, False, False]),
-        truncated=np.array([False, False, False, True]),
-        episode=np.arange(4),
-        time=np.zeros(4, np.int64),
-    )
+    cost = np.array([0.01, 0.01, 0.02, 0.01])
+    return four_kinds(s, s + 0.1, np.full((4, 1), 10.0), np.ones(4, np.int64), cost)
 
 
 @pytest.fixture

@@ -24,6 +24,7 @@ from loopfit.tasks import make_task
 from loopfit.tasks.base import Task
 from loopfit.tasks.costs import Tanh2Cost
 from loopfit.tasks.regions import Box
+from transition_kinds import four_kinds
 
 U_MAX = 1.0
 GAMMA = 0.9
@@ -93,19 +94,9 @@ def _four_transitions() -> Transitions:
     """Rows: failure, goal-terminal (TG), ordinary NoTG step, time-limit truncation."""
     s = np.array([[0.5], [0.05], [-0.4], [0.8]])
     next_s = np.array([[1.6], [0.02], [-0.3], [0.7]])
-    return Transitions(
-        state=s,
-        action=np.array([[1.0], [-0.5], [0.3], [-1.0]]),
-        action_index=np.full(4, -1),
-        next_state=next_s,
-        cost=np.array([0.01, 0.002, 0.008, 0.009]),
-        failure=np.array([True, False, False, False]),
-        goal=np.array([False, True, False, False]),
-        terminal=np.array([True, True, False, False]),
-        truncated=np.array([False, False, False, True]),
-        episode=np.arange(4),
-        time=np.zeros(4, np.int64),
-    )
+    action = np.array([[1.0], [-0.5], [0.3], [-1.0]])
+    cost = np.array([0.01, 0.002, 0.008, 0.009])
+    return four_kinds(s, next_s, action, np.full(4, -1), cost)
 
 
 def test_the_hand_made_networks_are_what_the_targets_assume():
