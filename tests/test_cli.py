@@ -159,3 +159,29 @@ def test_peers_lists_the_separate_environments_and_refuses_unknown_ones(tmp_path
     assert result.exit_code == 0 and "d3rlpy" in result.output and "not built" in result.output
     bad = runner.invoke(app, ["peers", "--install", "sb4", "--root", str(tmp_path)])
     assert bad.exit_code == 2 and "known: d3rlpy, mushroom" in bad.output
+
+
+def test_learn_with_a_bench_config_builds_the_benchmark_trials_config(tmp_path, monkeypatch):
+    """README: `loopfit learn TASK --config bench/configs/X.yaml` reruns one trial of X."""
+    from pathlib import Path
+
+    import yaml
+
+    import loopfit.experiment as experiment
+    from loopfit.experiment import LearnConfig
+
+    seen = []
+
+    def record_and_stop(config, *args, **kwargs):
+        seen.append(config)
+        raise RuntimeError("stop: the configuration is what is tested, not the learning")
+
+    monkeypatch.setattr(experiment, "learn", record_and_stop)
+    path = Path(__file__).parents[1] / "bench/configs/nfq-cartpole-swingup-averaged-it4.yaml"
+    args = ["learn", "cartpole-swingup", "--config", str(path), "--episodes", "150"]
+    runner.invoke(app, [*args, "--seed", "3", "--out", str(tmp_path / "r")])
+    overrides = yaml.safe_load(path.read_text())
+    trial = LearnConfig.from_dict(
+        {**overrides, "task": "cartpole-swingup", "episodes": 150, "seed": 3}
+    )
+    assert seen and seen[0] == trial
