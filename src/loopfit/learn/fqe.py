@@ -3,8 +3,9 @@
 Offline NFQ (``loopfit learn --data``) yields one policy per iteration and, without a plant,
 no test to choose among them; the DC motor's figures are not monotone in the iterations
 (docs/benchmarks.md). Fitted Q Evaluation (FQE; Le, Voloshin & Yue 2019, "Batch policy learning
-under constraints", ICML, sect. 4; Paine et al. 2020, "Hyperparameter selection for offline
-reinforcement learning", for its use in choosing among offline policies) estimates a policy's
+under constraints", ICML; Paine et al. 2020, "Hyperparameter selection for offline
+reinforcement learning", for its use in choosing among offline policies, as d3rlpy's offline
+policy selection does) estimates a policy's
 value from the same transitions: it is NFQ with the successor valued under the policy instead
 of the best action,
 
