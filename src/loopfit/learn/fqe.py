@@ -29,7 +29,6 @@ import numpy as np
 
 from loopfit.control.base import DiscreteController
 from loopfit.data.transitions import Transitions
-from loopfit.learn.base import bootstrapped_targets, collapsed_share
 from loopfit.learn.nfq import NFQ, NFQConfig
 from loopfit.tasks.base import Task
 
@@ -65,19 +64,14 @@ class FittedQEvaluation(NFQ):
         super().__init__(task, config or FQE_DEFAULTS, seed=seed)
         self.policy = policy
 
-    def targets(self, transitions: Transitions) -> np.ndarray:
-        """c + gamma Q(s', pi(s')) (N,), with failures and goal-terminal steps as in NFQ."""
-        next_obs = self.task.observation(transitions.next_state)
+    def successor_values(self, next_obs: np.ndarray) -> np.ndarray:
+        """Q(s', pi(s')) (N,): the successor valued under the policy (NFQ's targets use it)."""
         chosen = np.asarray(self.policy.act_index(next_obs), dtype=np.int64)
-        value = self.q_values(next_obs)[np.arange(len(chosen)), chosen]
-        self.collapsed_share = collapsed_share(transitions, value)
-        return bootstrapped_targets(self.task, transitions, value)
+        return self.q_values(next_obs)[np.arange(len(chosen)), chosen]
 
     def value(self, states: np.ndarray) -> np.ndarray:
         """Estimated path cost (B,) of the policy from plant states ``states`` (B, n)."""
-        obs = self.task.observation(np.asarray(states, dtype=np.float64))
-        chosen = np.asarray(self.policy.act_index(obs), dtype=np.int64)
-        return self.q_values(obs)[np.arange(len(chosen)), chosen]
+        return self.successor_values(self.task.observation(np.asarray(states, dtype=np.float64)))
 
 
 def evaluate_offline(

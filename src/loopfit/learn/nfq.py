@@ -179,17 +179,18 @@ class NFQ(BatchLearner):
     # -- the pattern set ------------------------------------------------------------------
     def targets(self, transitions: Transitions) -> np.ndarray:
         """Q targets (N,) of every transition under the current network (see module doc)."""
-        task = self.task
-        next_obs = task.observation(transitions.next_state)
+        value = self.successor_values(self.task.observation(transitions.next_state))
+        self.collapsed_share = collapsed_share(transitions, value)
+        return bootstrapped_targets(self.task, transitions, value)
+
+    def successor_values(self, next_obs: np.ndarray) -> np.ndarray:
+        """V(s') (N,) for the targets: min_b Q(s', b), or the double-Q value."""
         q_next = self.q_values(next_obs)
         if self.config.double_q and self.previous_net is not None:
             chosen = q_next.argmin(axis=1)
             q_eval = self.q_values(next_obs, self.previous_net)
-            value = q_eval[np.arange(len(chosen)), chosen]
-        else:
-            value = q_next.min(axis=1)
-        self.collapsed_share = collapsed_share(transitions, value)
-        return bootstrapped_targets(task, transitions, value)
+            return q_eval[np.arange(len(chosen)), chosen]
+        return q_next.min(axis=1)
 
     def pattern_set(self, transitions: Transitions) -> PatternSet:
         task, cfg = self.task, self.config
