@@ -38,6 +38,64 @@ def test_parallel_trials_run_in_worker_processes_and_keep_going_after_a_failure(
     assert by_key[2]["value"] == 4 and "ValueError: three" in by_key[3]["error"]
 
 
+SLEEPY_JOBS = """
+import os, time
+from pathlib import Path
+
+def write_pid_and_sleep(folder):
+    (Path(folder) / f"{os.getpid()}.pid").write_text("")
+    time.sleep(120)
+    return {}
+"""
+
+RUN_SLEEPY_JOBS = """
+import sys
+sys.path.insert(0, sys.argv[1])
+from sleepy_jobs import write_pid_and_sleep
+from loopfit.benchmarking import run_parallel
+if __name__ == "__main__":
+    run_parallel(write_pid_and_sleep, [(k, (sys.argv[1],)) for k in range(4)], workers=2)
+"""
+
+
+def test_a_plain_kill_of_a_parallel_benchmark_stops_its_workers_too(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    (tmp_path / "sleepy_jobs.py").write_text(SLEEPY_JOBS)
+    (tmp_path / "run.py").write_text(RUN_SLEEPY_JOBS)
+
+    def started_workers() -> list[int]:
+        return [int(p.stem) for p in tmp_path.glob("*.pid")]
+
+    def alive(pid: int) -> bool:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        return True
+
+    parent = subprocess.Popen([sys.executable, str(tmp_path / "run.py"), str(tmp_path)])
+    try:
+        deadline = time.monotonic() + 120
+        while len(started_workers()) < 2 and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert len(started_workers()) == 2, "the two workers did not start their jobs"
+        parent.send_signal(signal.SIGTERM)
+        assert parent.wait(timeout=60) == 128 + signal.SIGTERM
+        time.sleep(0.5)
+        assert [pid for pid in started_workers() if alive(pid)] == []
+        assert len(started_workers()) == 2, "queued jobs started after the kill"
+    finally:
+        parent.kill()
+        for pid in started_workers():
+            if alive(pid):
+                os.kill(pid, signal.SIGKILL)
+
+
 def test_ray_executor_runs_trials_on_a_local_cluster_of_two_cpus():
     import os
 

@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import json
 import os
+import signal
+import threading
 import traceback
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from multiprocessing import get_context
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -102,15 +105,56 @@ def run_parallel(
         for key, args in track(jobs, "benchmark trials", standalone=True):
             keep(guarded(function, key, *args))
         return records
-    with ProcessPoolExecutor(
-        workers, mp_context=get_context("spawn"), initializer=init_worker
-    ) as pool:
-        futures = [pool.submit(guarded, function, key, *args) for key, args in jobs]
-        for future in track(
-            as_completed(futures), "benchmark trials", len(futures), standalone=True
-        ):
-            keep(future.result())
+    pool = ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=init_worker)
+    try:
+        with _sigterm_raises_system_exit():
+            futures = [pool.submit(guarded, function, key, *args) for key, args in jobs]
+            for future in track(
+                as_completed(futures), "benchmark trials", len(futures), standalone=True
+            ):
+                keep(future.result())
+    except BaseException:
+        _stop_workers(pool)
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
     return records
+
+
+@contextmanager
+def _sigterm_raises_system_exit() -> Iterator[None]:
+    """While the block runs, SIGTERM raises ``SystemExit(143)`` instead of killing at once.
+
+    A plain ``kill`` of a benchmark reaches only its parent process; left to the default
+    action, the parent dies and its pool's workers run on, finishing (and writing) their
+    trials. Raised as an exception, it lets :func:`run_parallel` stop the workers first. Only
+    in the main thread and only when nobody else handles SIGTERM.
+    """
+    if (
+        threading.current_thread() is not threading.main_thread()
+        or signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL
+    ):
+        yield
+        return
+
+    def exit_on_sigterm(signum: int, frame: Any) -> None:
+        raise SystemExit(128 + signum)
+
+    signal.signal(signal.SIGTERM, exit_on_sigterm)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Terminate the pool's worker processes (the running trials are lost, not written)."""
+    # ProcessPoolExecutor.terminate_workers() arrives with Python 3.14; until then its processes.
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        if process.is_alive():
+            process.terminate()
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        process.join(timeout=10)
 
 
 def _guarded_on_a_worker(function: Callable[..., dict], key: Any, *args: Any) -> dict:
