@@ -20,6 +20,12 @@ every iteration is tested until one succeeds ("any iteration"; its iteration is 
 ``first_success_iteration``), so the figure no longer depends on which iterations are
 checkpoints. Results go to ``<out>/results.json`` after every trial; finished trials are not
 run again.
+
+``--fqe N`` chooses among the checkpoints and the last iteration without the test set: Fitted
+Q Evaluation (:mod:`loopfit.learn.fqe`, N iterations on the same random episodes) estimates
+each one's path cost from the test starts, and the row "FQE's choice" counts the trials whose
+cheapest estimate is a successful policy: what a user without a test set gets beside "final
+policy".
 """
 
 from __future__ import annotations
@@ -46,9 +52,11 @@ def run_trial(
     epochs: int,
     checkpoints: tuple[int, ...],
     test_every_iteration: bool = False,
+    fqe_iterations: int = 0,
 ) -> dict:
     """NFQ on ``episodes`` random episodes of repetition ``repetition``; test at checkpoints,
-    and with ``test_every_iteration`` also after every iteration until a policy succeeds."""
+    and with ``test_every_iteration`` also after every iteration until a policy succeeds;
+    ``fqe_iterations`` > 0 ranks the checkpoints' policies by Fitted Q Evaluation."""
     from loopfit.benchmarking import random_episodes
     from loopfit.evaluation import evaluate
     from loopfit.learn import NFQ, NFQConfig, RpropConfig
@@ -64,13 +72,32 @@ def run_trial(
     )
     test_starts = task.test_start_states()
     successes: dict[int, bool] = {}
+    candidates = {}
     for iteration in range(1, iterations + 1):
         nfq.iterate(data, 1)
         searching = test_every_iteration and not any(successes.values())
         if searching or iteration in checkpoints or iteration == iterations:
-            ev = evaluate(task, nfq.controller(), test_starts, stop_on_failure=True)
+            controller = nfq.controller()
+            ev = evaluate(task, controller, test_starts, stop_on_failure=True)
             successes[iteration] = bool(ev.success)
+            if iteration in checkpoints or iteration == iterations:
+                candidates[str(iteration)] = controller
     first = min((i for i, ok in successes.items() if ok), default=None)
+    fqe = {}
+    if fqe_iterations:
+        from loopfit.learn.fqe import rank_policies
+
+        fqe_started = time.perf_counter()
+        ranking = rank_policies(task, data, candidates, fqe_iterations, seed=repetition)
+        chosen = int(ranking[0][0])
+        fqe = {
+            "fqe": {
+                "estimates": dict(ranking),
+                "chosen": chosen,
+                "success": successes[chosen],
+                "wall_s": time.perf_counter() - fqe_started,
+            }
+        }
     return {
         "repetition": repetition,
         "episodes": episodes,
@@ -79,6 +106,7 @@ def run_trial(
         "final_success": successes[iterations],
         "any_success": any(successes.values()),
         "first_success_iteration": first if test_every_iteration else None,
+        **fqe,
         "wall_s": time.perf_counter() - started,
     }
 
@@ -92,7 +120,10 @@ def table(results: dict) -> str:
         + " |",
     ]
     any_label = "any iteration" if results.get("test_every_iteration") else "any checkpoint"
-    for key, label in (("final", "loopfit, final policy"), ("any", f"loopfit, {any_label}")):
+    labels = [("final", "loopfit, final policy"), ("any", f"loopfit, {any_label}")]
+    if results.get("fqe"):
+        labels.insert(1, ("fqe", "loopfit, FQE's choice of the checkpoints"))
+    for key, label in labels:
         cells = []
         for b in results["budgets"]:
             row = results["rows"][str(b)]
@@ -151,6 +182,9 @@ def summarise(records: list[dict], budgets: tuple[int, ...], repetitions: int) -
             "mean_wall_s": float(np.mean([r["wall_s"] for r in done])) if done else 0.0,
             "mean_first_success_iteration": float(np.mean(firsts)) if firsts else None,
         }
+        if any("fqe" in r for r in done):
+            rows[str(b)]["fqe"] = sum(r["fqe"]["success"] for r in done)
+            rows[str(b)]["mean_fqe_wall_s"] = float(np.mean([r["fqe"]["wall_s"] for r in done]))
     return rows
 
 
@@ -168,6 +202,12 @@ def main() -> None:
         action="store_true",
         help="also test after every iteration until a policy succeeds",
     )
+    parser.add_argument(
+        "--fqe",
+        type=int,
+        default=0,
+        help="rank the checkpoints' policies by Fitted Q Evaluation of this many iterations",
+    )
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, default=Path("bench/results/nfq-pole-balancing"))
     parser.add_argument("--quick", action="store_true", help="2 repetitions, 50 and 100 episodes")
@@ -180,6 +220,8 @@ def main() -> None:
         args.out = args.out.with_name(args.out.name + "-quick")
     if min(args.repetitions, args.iterations, args.epochs, args.workers) < 1:
         parser.error("--repetitions, --iterations, --epochs and --workers must be >= 1")
+    if args.fqe < 0:
+        parser.error(f"--fqe must be an iteration count >= 0, got {args.fqe}")
     checkpoints = tuple(int(c) for c in args.checkpoints.split(",") if c)
     path = args.out / "results.json"
     stored = read_json(path, {})
@@ -189,6 +231,8 @@ def main() -> None:
         "checkpoints": checkpoints,
         "test_every_iteration": args.test_every_iteration,
     }
+    if args.fqe:  # absent when off, so that runs recorded before the option stay valid
+        settings["fqe"] = args.fqe
     same = all(
         stored.get(k, False if k == "test_every_iteration" else None)
         == (list(v) if isinstance(v, tuple) else v)
@@ -197,7 +241,10 @@ def main() -> None:
     records = [r for r in stored.get("per_trial", []) if "error" not in r] if same else []
     done = {(r["repetition"], r["episodes"]) for r in records}
     jobs = [
-        ((r, b), (r, b, args.iterations, args.epochs, checkpoints, args.test_every_iteration))
+        (
+            (r, b),
+            (r, b, args.iterations, args.epochs, checkpoints, args.test_every_iteration, args.fqe),
+        )
         for r in range(args.repetitions)
         for b in budgets
         if (r, b) not in done
@@ -218,6 +265,7 @@ def main() -> None:
             "epochs": args.epochs,
             "checkpoints": list(checkpoints),
             "test_every_iteration": args.test_every_iteration,
+            **({"fqe": args.fqe} if args.fqe else {}),
             "budgets": list(budgets),
             "workers": args.workers,
             "environment": environment_info(),

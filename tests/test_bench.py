@@ -290,6 +290,25 @@ def test_table_1_trial_tests_every_iteration_until_a_policy_succeeds():
     assert rows["50"]["trials"] == 1
 
 
+def test_table_1_fqe_ranks_the_checkpoints_and_counts_the_chosen_ones_success():
+    table1 = _load("nfq_pole_balancing")
+    record = table1.run_trial(0, 50, 4, 20, (2,), fqe_iterations=2)
+    fqe = record["fqe"]
+    assert sorted(fqe["estimates"]) == ["2", "4"], "the checkpoints and the last iteration"
+    assert fqe["estimates"][str(fqe["chosen"])] == min(fqe["estimates"].values())
+    assert fqe["success"] == record["success_at_iteration"][fqe["chosen"]]
+    results = {
+        "budgets": [50],
+        "fqe": 2,
+        "rows": table1.summarise([record, {**record, "repetition": 1}], (50,), 2),
+    }
+    assert results["rows"]["50"]["fqe"] == 2 * fqe["success"]
+    assert f"| loopfit, FQE's choice of the checkpoints | {2 * fqe['success']}/2 " in (
+        table1.table(results)
+    )
+    assert "fqe" not in table1.run_trial(0, 50, 2, 20, ())
+
+
 def test_a_report_only_pass_keeps_the_runs_date_and_wall_time(tmp_path):
     import json
     import time

@@ -7,7 +7,7 @@ import re
 import runpy
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, NoReturn
 
 import typer
 from rich.console import Console
@@ -18,7 +18,7 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 console = Console(width=None if sys.stdout.isatty() else 200)
 
 
-def _fail(message: str) -> None:
+def _fail(message: str) -> NoReturn:
     console.print(f"[bold red]error:[/] {message}", soft_wrap=True)
     raise typer.Exit(2)
 
@@ -189,6 +189,20 @@ def learn_command(
     offline_iterations: Annotated[
         int, typer.Option(min=1, help="NFQ iterations when learning offline (--data)")
     ] = 30,
+    select: Annotated[
+        str,
+        typer.Option(
+            help="with --data: test every iteration on the task's test set (test), or rank a "
+            "few candidate iterations by Fitted Q Evaluation on the data (fqe)"
+        ),
+    ] = "test",
+    candidates: Annotated[
+        str | None,
+        typer.Option(help="with --select fqe: the candidate iterations, e.g. 10,20,30"),
+    ] = None,
+    fqe_iterations: Annotated[
+        int, typer.Option(min=1, help="with --select fqe: Fitted Q Evaluation iterations")
+    ] = 60,
     prior: Annotated[
         str | None, typer.Option(help="collect the first episodes with lqr, pid, run:DIR, ...")
     ] = None,
@@ -265,14 +279,27 @@ def learn_command(
         config = LearnConfig.from_dict({**settings, "task": task})
     except (TypeError, ValueError) as e:
         _fail(str(e))
+    if data is None and (select != "test" or candidates is not None):
+        _fail("--select and --candidates choose among offline iterations: they need --data")
     if data is not None:
         from loopfit.experiment import learn_offline
 
         try:
-            summary = learn_offline(config, data, out, offline_iterations, force=force)
+            summary = learn_offline(
+                config,
+                data,
+                out,
+                offline_iterations,
+                force=force,
+                select=select,
+                candidates=None if candidates is None else _parse_candidates(candidates),
+                fqe_iterations=fqe_iterations,
+            )
         except (FileExistsError, FileNotFoundError, FloatingPointError, ValueError) as e:
             _fail(str(e))
         _print_summary(summary)
+        if summary.selection is not None:
+            _print_selection(summary.selection)
         if report and plots:
             console.print(f"report: {_write_report(out)}")
         elif plots:
@@ -388,6 +415,29 @@ def _trajectory_plot(run_dir: Path) -> Path:
     starts = task.test_start_states(3)
     return plot_test_trajectories(
         task, controllers, starts, min(task.test_cycles, 300), run.plots / "test_trajectories.png"
+    )
+
+
+def _parse_candidates(text: str) -> list[int]:
+    try:
+        return [int(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        _fail(f"--candidates must be iteration numbers separated by commas, got {text!r}")
+
+
+def _print_selection(selection: dict) -> None:
+    table = Table(title="policy chosen by Fitted Q Evaluation (no test used)")
+    for col in ("iteration", "FQE path cost", "chosen"):
+        table.add_column(col)
+    for iteration, cost in sorted(selection["ranking"]):
+        mark = "yes" if iteration == selection["chosen_iteration"] else ""
+        table.add_row(str(iteration), f"{cost:.4g}", mark)
+    console.print(table)
+    test = selection["test"]
+    console.print(
+        f"check on the test set: {'success' if test['success'] else 'no success'}, "
+        f"{test['failures']} failures, {test['mean_cycles_outside_goal']:.1f} cycles outside "
+        "the goal on average"
     )
 
 

@@ -164,6 +164,96 @@ def test_offline_learning_from_stored_transitions(tmp_path):
     assert missing.exit_code == 2 and "no stored transitions" in missing.output
 
 
+def _random_balance_data(tmp_path, episodes=30):
+    from loopfit.control import RandomController
+    from loopfit.data import TransitionStore
+    from loopfit.loop import run_episodes
+    from loopfit.tasks import make_task
+
+    task = make_task("cartpole-balance")
+    rng = np.random.default_rng(0)
+    data = run_episodes(
+        task, RandomController(task.actions, rng), task.sample_train_starts(rng, episodes), 200
+    ).transitions
+    path = tmp_path / "random.parquet"
+    TransitionStore(path, task.plant.state_names, ["force"]).append(data)
+    return path
+
+
+def test_offline_selection_by_fqe_tests_only_the_chosen_policy(tmp_path):
+    from loopfit.evaluation import evaluate
+    from loopfit.experiment import RunDirectory, learn_offline
+    from loopfit.learn.fqe import fqe_config
+
+    path = _random_balance_data(tmp_path)
+    config = LearnConfig(task="cartpole-balance", nfq=NFQConfig(rprop=RpropConfig(epochs=20)))
+    fqe = fqe_config(hidden=(8,), rprop=RpropConfig(epochs=20))
+    out = tmp_path / "fqe"
+    summary = learn_offline(
+        config, path, out, 3, select="fqe", candidates=[1, 3], fqe_iterations=4, fqe=fqe
+    )
+    selection = summary.selection
+    ranking = selection["ranking"]
+    assert selection["by"] == "fqe" and sorted(k for k, _ in ranking) == [1, 3]
+    assert ranking[0][1] <= ranking[1][1] and selection["chosen_iteration"] == ranking[0][0]
+    rows = (out / "metrics.csv").read_text().splitlines()
+    header = rows[0].split(",")
+    assert len(rows) == 4
+    success = header.index("eval_success")
+    assert all(row.split(",")[success] == "" for row in rows[1:]), "no iteration was tested"
+    run = RunDirectory(out)
+    stored = run.load_summary()
+    assert stored.selection == selection
+    task = config.make_task()
+    again = evaluate(
+        task,
+        run.load_controller("best"),
+        task.test_start_states(),
+        stop_on_failure=config.stop_eval_on_failure,
+    )
+    assert selection["test"]["success"] == again.success
+    assert selection["test"]["failures"] == again.failures
+    assert (summary.best is not None) == again.success
+
+    only_last = learn_offline(
+        config, path, tmp_path / "last", 3, select="fqe", candidates=[3], fqe_iterations=2, fqe=fqe
+    )
+    assert only_last.selection["chosen_iteration"] == 3
+    last = RunDirectory(tmp_path / "last")
+    assert (last.path / "best.safetensors").read_bytes() == (
+        last.path / "network.safetensors"
+    ).read_bytes()
+
+
+def test_offline_selection_errors_name_the_value(tmp_path):
+    from typer.testing import CliRunner
+
+    from loopfit.cli import app
+    from loopfit.experiment import learn_offline
+
+    path = _random_balance_data(tmp_path, episodes=2)
+    config = LearnConfig(task="cartpole-balance")
+    with pytest.raises(ValueError, match="select must be one of test, fqe, got 'best'"):
+        learn_offline(config, path, tmp_path / "a", 2, select="best")
+    with pytest.raises(ValueError, match=r"integers in 1..2 .* got \[0, 3\]"):
+        learn_offline(config, path, tmp_path / "b", 2, select="fqe", candidates=[0, 3])
+    with pytest.raises(ValueError, match="'nfqca' does not"):
+        learn_offline(
+            LearnConfig(task="cartpole-balance", learner="nfqca"),
+            path,
+            tmp_path / "c",
+            2,
+            select="fqe",
+        )
+    assert not (tmp_path / "a").exists() and not (tmp_path / "c").exists()
+    runner = CliRunner()
+    result = runner.invoke(app, ["learn", "cartpole-balance", "--select", "fqe"])
+    assert result.exit_code == 2 and "need --data" in result.output
+    bad = ["learn", "cartpole-balance", "--data", str(path), "--select", "fqe", "--candidates"]
+    result = runner.invoke(app, [*bad, "1,x", "--out", str(tmp_path / "d")])
+    assert result.exit_code == 2 and "'1,x'" in result.output
+
+
 def test_prior_controller_collects_the_first_episodes_and_data_can_be_reused(tmp_path):
     from loopfit.control import NearestAction
     from loopfit.control.baselines import lqr_design

@@ -7,19 +7,32 @@ with the task's costs and flags (:func:`loopfit.data.relabel`), runs learner ite
 evaluates the greedy policy on the task's test set after each, keeping the first successful and
 the best policy as the online loop does. The run directory has the same files as an online run;
 its ``metrics.csv`` has one row per iteration (``iteration`` instead of ``episode``).
+
+Testing every iteration needs the plant (or its simulator) after all. ``select="fqe"`` chooses
+without it: the policies of a few candidate iterations are kept, Fitted Q Evaluation
+(:mod:`loopfit.learn.fqe`) estimates each one's path cost from the same transitions, and the
+cheapest estimate becomes the run's best policy. That policy alone is then tested once on the
+task's test set, as a check that the choice did not use; on the DC motor benchmark FQE never
+chose a policy that had fallen back but rarely the best-tested one (docs/benchmarks.md).
 """
 
 from __future__ import annotations
 
+import copy
 import csv
 import json
 import shutil
 import time
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from loopfit.data.relabel import relabel
 from loopfit.data.store import TransitionStore, read_transitions
-from loopfit.evaluation import evaluate
+from loopfit.data.transitions import Transitions
+from loopfit.evaluation import Evaluation, evaluate
 from loopfit.experiment.config import LearnConfig
 from loopfit.experiment.run import (
     LearnSummary,
@@ -27,8 +40,17 @@ from loopfit.experiment.run import (
     _atomic_write_text,
     _update_records,
     environment_info,
+    policy_record,
 )
+from loopfit.learn.base import BatchLearner
+from loopfit.learn.models import Model
+from loopfit.learn.nfq import NFQConfig
 from loopfit.learn.registry import make_learner
+from loopfit.tasks.base import Task
+
+SELECTIONS = ("test", "fqe")
+"""How :func:`learn_offline` chooses the run's best policy: ``test`` every iteration on the
+task's test set, or rank a few candidate iterations by Fitted Q Evaluation (module doc)."""
 
 OFFLINE_COLUMNS = (
     "iteration",
@@ -50,22 +72,54 @@ def _data_file(path: Path) -> Path:
     return candidate
 
 
+def candidate_iterations(iterations: int, count: int = 4) -> list[int]:
+    """``count`` evenly spaced iterations ending at ``iterations`` (30, 4: 8, 15, 22, 30)."""
+    if count < 1:
+        raise ValueError(f"count must be >= 1, got {count!r}")
+    return sorted({max(1, round(iterations * k / count)) for k in range(1, count + 1)})
+
+
 def learn_offline(
     config: LearnConfig,
     data: str | Path,
     out: str | Path,
     iterations: int = 30,
     force: bool = False,
+    select: str = "test",
+    candidates: Sequence[int] | None = None,
+    fqe_iterations: int = 60,
+    fqe: NFQConfig | None = None,
 ) -> LearnSummary:
-    """Fit the configured learner ``iterations`` times on the transitions at ``data``."""
+    """Fit the configured learner ``iterations`` times on the transitions at ``data``.
+
+    ``select="test"`` tests the greedy policy after every iteration and keeps the first
+    successful and the best one. ``select="fqe"`` tests none while learning: the policies after
+    the ``candidates`` iterations (default :func:`candidate_iterations`) are ranked by Fitted Q
+    Evaluation (settings ``fqe``, default :data:`~loopfit.learn.fqe.FQE_DEFAULTS`) over
+    ``fqe_iterations`` iterations from the task's test starts, and the cheapest is stored as
+    the best policy. ``summary.selection`` records the ranking (``[iteration, estimated path
+    cost]`` pairs, cheapest first), the choice and its one test. It needs a learner with the
+    task's discrete actions (NFQ, NFVI, NFPI, the tabular ones).
+    """
     if iterations < 1:
         raise ValueError(f"iterations must be >= 1, got {iterations!r}")
+    if select not in SELECTIONS:
+        raise ValueError(f"select must be one of {', '.join(SELECTIONS)}, got {select!r}")
+    chosen_from = _checked_candidates(candidates, iterations) if select == "fqe" else []
+    if select == "fqe" and fqe_iterations < 1:
+        raise ValueError(f"fqe_iterations must be >= 1, got {fqe_iterations!r}")
     run = RunDirectory(out)
     if run.exists() and not force:
         raise FileExistsError(f"output folder {run.path} already holds a run; pass --force")
     source = _data_file(Path(data))
     task = config.make_task()
     transitions = relabel(read_transitions(source), task)
+    learner = make_learner(config.learner, task, config.learner_settings(), seed=config.seed)
+    if select == "fqe" and not _has_discrete_actions(learner, task):
+        raise ValueError(
+            f"select='fqe' needs a learner choosing among the task's discrete actions; "
+            f"{config.learner!r} does not (use select='test')"
+        )
     if force and run.path.exists():
         shutil.rmtree(run.path)
     run.path.mkdir(parents=True, exist_ok=True)
@@ -74,13 +128,13 @@ def learn_offline(
     TransitionStore(
         run.transitions, plant.state_names, [v.name for v in plant.input_variables]
     ).append(transitions)
-    learner = make_learner(config.learner, task, config.learner_settings(), seed=config.seed)
     summary = LearnSummary(
         task=config.task, seed=config.seed, environment=environment_info(), data=str(source)
     )
     summary.episodes = transitions.n_episodes
     summary.cycles_total = len(transitions)
     test_starts = task.test_start_states()
+    kept: dict[int, dict[str, Any]] = {}
     started = time.perf_counter()
     with open(run.metrics, "w", newline="") as metrics_file:
         writer = csv.DictWriter(metrics_file, fieldnames=OFFLINE_COLUMNS)
@@ -88,24 +142,96 @@ def learn_offline(
         for iteration in range(1, iterations + 1):
             mse = learner.iterate(transitions, 1)
             run.save_networks(learner, "latest")
-            ev = evaluate(
-                task, learner.controller(), test_starts, stop_on_failure=config.stop_eval_on_failure
-            )
-            _update_records(summary, ev, plant.dt_s, learner, run)
+            row: dict[str, Any] = {
+                "iteration": iteration,
+                "nfq_mse": mse,
+                "collapsed_share": getattr(learner, "collapsed_share", float("nan")),
+            }
+            if select == "test":
+                ev = evaluate(
+                    task,
+                    learner.controller(),
+                    test_starts,
+                    stop_on_failure=config.stop_eval_on_failure,
+                )
+                _update_records(summary, ev, plant.dt_s, learner, run)
+                row.update(_evaluation_columns(ev))
+            elif iteration in chosen_from:
+                kept[iteration] = copy.deepcopy(learner.networks())
             summary.wall_s = time.perf_counter() - started
-            writer.writerow(
-                {
-                    "iteration": iteration,
-                    "nfq_mse": mse,
-                    "collapsed_share": getattr(learner, "collapsed_share", float("nan")),
-                    "eval_success": ev.success,
-                    "eval_failures": ev.failures,
-                    "eval_ended_in_goal": ev.ended_in_goal,
-                    "eval_mean_cycles_outside_goal": ev.mean_cycles_outside_goal,
-                    "eval_complete": ev.complete,
-                    "wall_s": round(summary.wall_s, 3),
-                }
-            )
+            writer.writerow({**row, "wall_s": round(summary.wall_s, 3)})
             metrics_file.flush()
             _atomic_write_text(run.summary, json.dumps(summary.to_dict(), indent=2))
+    if select == "fqe":
+        _select_by_fqe(
+            summary, task, transitions, type(learner), kept, run, fqe_iterations, fqe, config
+        )
+        summary.wall_s = time.perf_counter() - started
+        _atomic_write_text(run.summary, json.dumps(summary.to_dict(), indent=2))
     return summary
+
+
+def _checked_candidates(candidates: Sequence[int] | None, iterations: int) -> list[int]:
+    chosen = candidate_iterations(iterations) if candidates is None else sorted(set(candidates))
+    bad = [k for k in chosen if not isinstance(k, int) or not 1 <= k <= iterations]
+    if not chosen or bad:
+        raise ValueError(
+            f"candidate iterations must be integers in 1..{iterations} (the iterations run), "
+            f"got {list(candidates or [])!r}"
+        )
+    return chosen
+
+
+def _has_discrete_actions(learner: BatchLearner, task: Task) -> bool:
+    actions = getattr(learner.controller(), "actions", None)
+    return actions is not None and np.shape(actions) == np.shape(task.actions)
+
+
+def _evaluation_columns(ev: Evaluation) -> dict[str, Any]:
+    return {
+        "eval_success": ev.success,
+        "eval_failures": ev.failures,
+        "eval_ended_in_goal": ev.ended_in_goal,
+        "eval_mean_cycles_outside_goal": ev.mean_cycles_outside_goal,
+        "eval_complete": ev.complete,
+    }
+
+
+def _select_by_fqe(
+    summary: LearnSummary,
+    task: Task,
+    transitions: Transitions,
+    learner_class: type[BatchLearner],
+    kept: dict[int, dict[str, Model]],
+    run: RunDirectory,
+    fqe_iterations: int,
+    fqe: NFQConfig | None,
+    config: LearnConfig,
+) -> None:
+    """Rank the ``kept`` policies by FQE, store the cheapest as best, test it once."""
+    from loopfit.learn.fqe import rank_policies
+
+    started = time.perf_counter()
+    policies = {
+        str(k): learner_class.controller_from_networks(task, models) for k, models in kept.items()
+    }
+    ranking = rank_policies(task, transitions, policies, fqe_iterations, fqe, seed=config.seed)
+    chosen = int(ranking[0][0])
+    run.save_models(kept[chosen], "best")
+    fqe_wall_s = time.perf_counter() - started
+    ev = evaluate(
+        task,
+        policies[str(chosen)],
+        task.test_start_states(),
+        stop_on_failure=config.stop_eval_on_failure,
+    )
+    summary.selection = {
+        "by": "fqe",
+        "fqe_iterations": fqe_iterations,
+        "ranking": [[int(k), cost] for k, cost in ranking],  # cheapest first
+        "chosen_iteration": chosen,
+        "fqe_wall_s": round(fqe_wall_s, 3),
+        "test": {k.removeprefix("eval_"): v for k, v in _evaluation_columns(ev).items()},
+    }
+    if ev.success:
+        summary.best = policy_record(summary, ev, task.plant.dt_s, task.goal is not None)

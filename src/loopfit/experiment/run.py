@@ -101,6 +101,8 @@ class LearnSummary:
     wall_s: float = 0.0
     environment: dict[str, str] = field(default_factory=dict)
     data: str | None = None  # the stored transitions an offline run learned from
+    # how an offline run chose its policy without testing each (``learn_offline(select="fqe")``)
+    selection: dict[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -151,7 +153,11 @@ class RunDirectory:
         return self.path / (f"{stem}.safetensors" if index == 0 else f"{stem}-{name}.safetensors")
 
     def save_networks(self, learner: BatchLearner, which: str) -> None:
-        for index, (name, net) in enumerate(learner.networks().items()):
+        self.save_models(learner.networks(), which)
+
+    def save_models(self, models: dict[str, Model], which: str) -> None:
+        """Store ``models`` (a learner's :meth:`networks`, main one first) as latest or best."""
+        for index, (name, net) in enumerate(models.items()):
             _save_network(net, self.network_file(name, index, which))
 
     def load_learner_class(self) -> tuple[LearnConfig, Task, type[BatchLearner]]:
@@ -461,6 +467,19 @@ def _prior_controller(config: LearnConfig, task: Task, continuous: bool) -> Cont
     return NearestAction(controller, task.actions)
 
 
+def policy_record(
+    summary: LearnSummary, evaluation: Evaluation, dt_s: float, has_goal: bool
+) -> PolicyRecord:
+    """The record of a policy tested now: the run's totals so far and its cost (the mean cycles
+    outside the goal for a task with one, else the mean path cost)."""
+    return PolicyRecord(
+        summary.episodes,
+        summary.cycles_total,
+        summary.cycles_total * dt_s,
+        evaluation.mean_cycles_outside_goal if has_goal else evaluation.mean_cost,
+    )
+
+
 def _update_records(
     summary: LearnSummary,
     evaluation: Evaluation,
@@ -470,13 +489,7 @@ def _update_records(
 ) -> None:
     if not evaluation.success:
         return
-    has_goal = learner.task.goal is not None
-    record = PolicyRecord(
-        summary.episodes,
-        summary.cycles_total,
-        summary.cycles_total * dt_s,
-        evaluation.mean_cycles_outside_goal if has_goal else evaluation.mean_cost,
-    )
+    record = policy_record(summary, evaluation, dt_s, learner.task.goal is not None)
     if summary.first_success is None:
         summary.first_success = record
     if summary.best is None or record.cost < summary.best.cost:

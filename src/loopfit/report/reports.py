@@ -129,6 +129,8 @@ def write_run_report(
                     )
                 )
         page.table(("policy", "episode", "cycles", "interaction time", "cost"), rows)
+        if summary.selection is not None:
+            _selection_section(page, summary.selection)
     else:
         page.note("summary.json is missing: the run has not finished an episode yet.")
 
@@ -376,3 +378,21 @@ def _published_figure(module: dict | None, data: dict, folder: Path, name: str) 
         title=f"{name}: loopfit beside the published figure",
         ylabel=ylabel,
     )
+
+
+def _selection_section(page: Page, selection: dict) -> None:
+    """How an offline run chose its best policy without testing each iteration."""
+    test = selection["test"]
+    page.paragraph(
+        f"No iteration was tested while learning: the best policy is the one of iteration "
+        f"{selection['chosen_iteration']}, the lowest path cost that Fitted Q Evaluation "
+        f"({selection['fqe_iterations']} iterations, on the same data) estimated among the "
+        f"candidates. Its one test, which the choice did not use: "
+        f"{'success' if test['success'] else 'no success'}, "
+        f"{test['mean_cycles_outside_goal']:.1f} cycles outside the goal on average."
+    )
+    rows = [
+        (k, f"{cost:.4g}", "chosen" if k == selection["chosen_iteration"] else "")
+        for k, cost in sorted(selection["ranking"])
+    ]
+    page.table(("iteration", "estimated path cost", ""), rows)
