@@ -202,6 +202,12 @@ def test_offline_selection_by_fqe_tests_only_the_chosen_policy(tmp_path):
     success = header.index("eval_success")
     assert all(row.split(",")[success] == "" for row in rows[1:]), "no iteration was tested"
     run = RunDirectory(out)
+    chosen_file = out / "candidates" / f"iteration-{selection['chosen_iteration']:04d}"
+    assert (chosen_file / "network.safetensors").read_bytes() == run.best_network.read_bytes()
+    assert sorted(p.name for p in (out / "candidates").iterdir()) == [
+        "iteration-0001",
+        "iteration-0003",
+    ]
     stored = run.load_summary()
     assert stored.selection == selection
     task = config.make_task()

@@ -9,7 +9,8 @@ the best policy as the online loop does. The run directory has the same files as
 its ``metrics.csv`` has one row per iteration (``iteration`` instead of ``episode``).
 
 Testing every iteration needs the plant (or its simulator) after all. ``select="fqe"`` chooses
-without it: the policies of a few candidate iterations are kept, Fitted Q Evaluation
+without it: the policies of a few candidate iterations are kept (and stored, under
+``candidates/``), Fitted Q Evaluation
 (:mod:`loopfit.learn.fqe`) estimates each one's path cost from the same transitions, and the
 cheapest estimate becomes the run's best policy. That policy alone is then tested once on the
 task's test set, as a check that the choice did not use; on the DC motor benchmark FQE never
@@ -158,6 +159,7 @@ def learn_offline(
                 row.update(_evaluation_columns(ev))
             elif iteration in chosen_from:
                 kept[iteration] = copy.deepcopy(learner.networks())
+                candidate_run(run, iteration).save_models(kept[iteration], "latest")
             summary.wall_s = time.perf_counter() - started
             writer.writerow({**row, "wall_s": round(summary.wall_s, 3)})
             metrics_file.flush()
@@ -169,6 +171,15 @@ def learn_offline(
         summary.wall_s = time.perf_counter() - started
         _atomic_write_text(run.summary, json.dumps(summary.to_dict(), indent=2))
     return summary
+
+
+def candidate_run(run: RunDirectory, iteration: int) -> RunDirectory:
+    """Where ``select="fqe"`` stores the networks of candidate ``iteration`` (created): the
+    folder ``candidates/iteration-NNNN`` of the run, with ``network.safetensors`` and the
+    learner's other networks named as in a run directory."""
+    folder = run.path / "candidates" / f"iteration-{iteration:04d}"
+    folder.mkdir(parents=True, exist_ok=True)
+    return RunDirectory(folder)
 
 
 def _checked_candidates(candidates: Sequence[int] | None, iterations: int) -> list[int]:
