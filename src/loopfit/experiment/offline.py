@@ -10,11 +10,11 @@ its ``metrics.csv`` has one row per iteration (``iteration`` instead of ``episod
 
 Testing every iteration needs the plant (or its simulator) after all. ``select="fqe"`` chooses
 without it: the policies of a few candidate iterations are kept (and stored, under
-``candidates/``), Fitted Q Evaluation
-(:mod:`loopfit.learn.fqe`) estimates each one's path cost from the same transitions, and the
-cheapest estimate becomes the run's best policy. That policy alone is then tested once on the
-task's test set, as a check that the choice did not use; on the DC motor benchmark FQE never
-chose a policy that had fallen back but rarely the best-tested one (docs/benchmarks.md).
+``candidates/``), Fitted Q Evaluation (:mod:`loopfit.learn.fqe`) estimates each one's path
+cost from the same transitions, and the cheapest estimate becomes the run's best policy. That
+policy alone is then tested once on the task's test set, as a check that the choice did not
+use; on the DC motor benchmark FQE never chose a policy that had fallen back but rarely the
+best-tested one (docs/benchmarks.md).
 """
 
 from __future__ import annotations
@@ -135,7 +135,7 @@ def learn_offline(
     summary.episodes = transitions.n_episodes
     summary.cycles_total = len(transitions)
     test_starts = task.test_start_states()
-    kept: dict[int, dict[str, Any]] = {}
+    kept: dict[int, dict[str, Model]] = {}
     started = time.perf_counter()
     with open(run.metrics, "w", newline="") as metrics_file:
         writer = csv.DictWriter(metrics_file, fieldnames=OFFLINE_COLUMNS)
