@@ -236,7 +236,9 @@ def test_offline_selection_errors_name_the_value(tmp_path):
 
     from loopfit.cli import app
     from loopfit.experiment import learn_offline
+    from loopfit.experiment.offline import candidate_iterations
 
+    assert candidate_iterations(120) == [30, 60, 90, 120] and candidate_iterations(2) == [1, 2]
     path = _random_balance_data(tmp_path, episodes=2)
     config = LearnConfig(task="cartpole-balance")
     with pytest.raises(ValueError, match="select must be one of test, fqe, got 'best'"):
