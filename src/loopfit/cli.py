@@ -7,11 +7,14 @@ import re
 import runpy
 import sys
 from pathlib import Path
-from typing import Annotated, NoReturn
+from typing import TYPE_CHECKING, Annotated, NoReturn
 
 import typer
 from rich.console import Console
 from rich.table import Table
+
+if TYPE_CHECKING:
+    from loopfit.tasks.base import Task
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 # tables are wide; off a terminal (pipes, CI logs) rich would fold them at 80 columns
@@ -21,6 +24,16 @@ console = Console(width=None if sys.stdout.isatty() else 200)
 def _fail(message: str) -> NoReturn:
     console.print(f"[bold red]error:[/] {message}", soft_wrap=True)
     raise typer.Exit(2)
+
+
+def _task_named(name: str) -> Task:
+    """The registered task ``name``, or a clear error (exit code 2) naming the valid ones."""
+    from loopfit.tasks import make_task
+
+    try:
+        return make_task(name)
+    except KeyError as e:
+        _fail(str(e.args[0]))
 
 
 def _single_thread() -> None:
@@ -245,13 +258,9 @@ def learn_command(
 ) -> None:
     """Learn a controller for TASK with a batch learner and iterative collection (or offline)."""
     from loopfit.experiment import LearnConfig, learn
-    from loopfit.tasks import make_task
 
     _single_thread()
-    try:
-        task_obj = make_task(task)
-    except KeyError as e:
-        _fail(str(e.args[0]))
+    task_obj = _task_named(task)
     out = out or Path("runs") / task
     flags = {
         "episodes": episodes,
@@ -460,6 +469,45 @@ def _print_summary(summary) -> None:
                 f"{rec.cost:.1f}",
             )
     console.print(table)
+
+
+@app.command("collect")
+def collect_command(
+    task: Annotated[str, typer.Argument(help="registered task name (see `loopfit tasks`)")],
+    episodes: Annotated[int, typer.Option(min=1, help="training episodes to collect")] = 50,
+    controller: Annotated[
+        str,
+        typer.Option(help="random (uniform over the actions), pid, lqr, run:DIR[:which], ..."),
+    ] = "random",
+    epsilon: Annotated[
+        float, typer.Option(min=0.0, max=1.0, help="share of random actions beside it")
+    ] = 0.0,
+    seed: Annotated[int, typer.Option(help="seed of the start states and random actions")] = 0,
+    cycles: Annotated[
+        int | None, typer.Option(min=1, help="cycles per episode (default: the task's)")
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option(help="folder for the data (default: data/TASK)")
+    ] = None,
+    force: Annotated[bool, typer.Option(help="replace a non-empty output folder")] = False,
+) -> None:
+    """Collect episodes under a fixed controller, without learning, for `learn --data`."""
+    from loopfit.experiment import collect
+
+    _single_thread()
+    task_obj = _task_named(task)
+    out = out or Path("data") / task
+    try:
+        done = collect(task_obj, out, episodes, controller, seed, epsilon, cycles, force)
+    except (FileExistsError, ValueError) as e:
+        _fail(str(e))
+    console.print(
+        f"{done.episodes} episodes of {task} under {controller}: {done.cycles} cycles "
+        f"({done.interaction_time_s:.1f} s of interaction), {done.failures} ended in failure"
+    )
+    console.print(
+        f"data: {out / 'transitions.parquet'} (learn from it: loopfit learn {task} --data {out})"
+    )
 
 
 @app.command("eval")
@@ -729,14 +777,10 @@ def tune_command(
     ] = "local",
 ) -> None:
     """Search a learner's settings with Optuna: minimise the episodes to the first success."""
-    from loopfit.tasks import make_task
     from loopfit.tune import tune
 
     _single_thread()
-    try:
-        make_task(task)
-    except KeyError as e:
-        _fail(str(e.args[0]))
+    _task_named(task)
     out = out or Path("runs") / "tune" / task
     try:
         result = tune(
