@@ -445,8 +445,7 @@ def _print_selection(selection: dict) -> None:
     test = selection["test"]
     console.print(
         f"check on the test set: {'success' if test['success'] else 'no success'}, "
-        f"{test['failures']} failures, {test['mean_cycles_outside_goal']:.1f} cycles outside "
-        "the goal on average"
+        f"{test['failures']} failures, cost {test['cost']:.4g} (as in the table above)"
     )
 
 

@@ -220,6 +220,9 @@ def test_offline_selection_by_fqe_tests_only_the_chosen_policy(tmp_path):
     assert selection["test"]["success"] == again.success
     assert selection["test"]["failures"] == again.failures
     assert (summary.best is not None) == again.success
+    assert summary.first_success == summary.best, "one policy was tested"
+    expected = again.mean_cycles_outside_goal if task.goal is not None else again.mean_cost
+    assert selection["test"]["cost"] == pytest.approx(expected)
 
     only_last = learn_offline(
         config, path, tmp_path / "last", 3, select="fqe", candidates=[3], fqe_iterations=2, fqe=fqe

@@ -236,13 +236,17 @@ def _select_by_fqe(
         task.test_start_states(),
         stop_on_failure=config.stop_eval_on_failure,
     )
+    record = policy_record(summary, ev, task.plant.dt_s, task.goal is not None)
     summary.selection = {
         "by": "fqe",
         "fqe_iterations": fqe_iterations,
         "ranking": [[int(k), cost] for k, cost in ranking],  # cheapest first
         "chosen_iteration": chosen,
         "fqe_wall_s": round(fqe_wall_s, 3),
-        "test": {k.removeprefix("eval_"): v for k, v in _evaluation_columns(ev).items()},
+        "test": {
+            **{k.removeprefix("eval_"): v for k, v in _evaluation_columns(ev).items()},
+            "cost": record.cost,
+        },
     }
-    if ev.success:
-        summary.best = policy_record(summary, ev, task.plant.dt_s, task.goal is not None)
+    if ev.success:  # the one tested policy: the first successful and the best alike
+        summary.first_success = summary.best = record

@@ -388,8 +388,8 @@ def _selection_section(page: Page, selection: dict) -> None:
         f"{selection['chosen_iteration']}, the lowest path cost that Fitted Q Evaluation "
         f"({selection['fqe_iterations']} iterations, on the same data) estimated among the "
         f"candidates. Its one test, which the choice did not use: "
-        f"{'success' if test['success'] else 'no success'}, "
-        f"{test['mean_cycles_outside_goal']:.1f} cycles outside the goal on average."
+        f"{'success' if test['success'] else 'no success'}, cost {test['cost']:.4g} (the mean "
+        "cycles outside the goal, or the mean path cost for a task without one)."
     )
     rows = [
         (k, f"{cost:.4g}", "chosen" if k == selection["chosen_iteration"] else "")
