@@ -150,10 +150,11 @@ def _sigterm_raises_system_exit() -> Iterator[None]:
 def _stop_workers(pool: ProcessPoolExecutor) -> None:
     """Terminate the pool's worker processes (the running trials are lost, not written)."""
     # ProcessPoolExecutor.terminate_workers() arrives with Python 3.14; until then its processes.
-    for process in list((getattr(pool, "_processes", None) or {}).values()):
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
         if process.is_alive():
             process.terminate()
-    for process in list((getattr(pool, "_processes", None) or {}).values()):
+    for process in processes:
         process.join(timeout=10)
 
 

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.control.base import Controller, DiscreteController, NearestAction
+from loopfit.control.base import Controller, on_action_set
 from loopfit.control.baselines import lqr_baseline
 from loopfit.control.linear import nfq2005_cartpole_controller
 from loopfit.control.presets import load_pid, pid_preset
@@ -93,8 +93,8 @@ def compare(
     cycles = task.test_cycles if cycles is None else cycles
     rows = []
     for label, controller in controllers.items():
-        if discrete and not isinstance(controller, DiscreteController):
-            controller = NearestAction(controller, task.actions)
+        if discrete:
+            controller = on_action_set(controller, task.actions)
         rollout = run_episodes(
             task,
             controller,

@@ -110,6 +110,14 @@ class NearestAction(DiscreteController):
         return distance.argmin(axis=1)
 
 
+def on_action_set(controller: Controller, actions: np.ndarray) -> DiscreteController:
+    """``controller`` itself when it already chooses among discrete actions, else its inputs
+    mapped onto the nearest of ``actions`` (:class:`NearestAction`)."""
+    if isinstance(controller, DiscreteController):
+        return controller
+    return NearestAction(controller, actions)
+
+
 class ClippedController(Controller):
     """Clips any controller's input to [``low``, ``high``] (m,), e.g. a task's input bounds."""
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.control.base import DiscreteController, NearestAction, RandomController
+from loopfit.control.base import DiscreteController, RandomController, on_action_set
 from loopfit.data.store import TransitionStore
 from loopfit.experiment.run import _atomic_write_text, environment_info
 from loopfit.learn.base import epsilon_greedy
@@ -66,12 +66,7 @@ def collection_controller(
         if str(e).startswith("unknown controller"):
             raise ValueError(f"unknown controller {spec!r}; valid: random, {SPECS_HELP}") from e
         raise
-    controller = (
-        designed
-        if isinstance(designed, DiscreteController)
-        else NearestAction(designed, task.actions)
-    )
-    return epsilon_greedy(controller, epsilon, rng)
+    return epsilon_greedy(on_action_set(designed, task.actions), epsilon, rng)
 
 
 def collect(

@@ -30,7 +30,7 @@ import numpy as np
 import torch
 
 from loopfit import __version__
-from loopfit.control.base import ClippedController, Controller, DiscreteController, NearestAction
+from loopfit.control.base import ClippedController, Controller, on_action_set
 from loopfit.data.store import TransitionStore, read_transitions
 from loopfit.data.transitions import Transitions
 from loopfit.evaluation import Evaluation, evaluate
@@ -462,9 +462,7 @@ def _prior_controller(config: LearnConfig, task: Task, continuous: bool) -> Cont
     _, controller = resolve_controller(task, config.prior)
     if continuous and task.input_bounds is not None:
         return ClippedController(controller, task.input_bounds.low, task.input_bounds.high)
-    if isinstance(controller, DiscreteController):
-        return controller
-    return NearestAction(controller, task.actions)
+    return on_action_set(controller, task.actions)
 
 
 def policy_record(
