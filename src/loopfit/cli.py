@@ -473,7 +473,12 @@ def _print_summary(summary) -> None:
 @app.command("collect")
 def collect_command(
     task: Annotated[str, typer.Argument(help="registered task name (see `loopfit tasks`)")],
-    episodes: Annotated[int, typer.Option(min=1, help="training episodes to collect")] = 50,
+    episodes: Annotated[
+        int | None,
+        typer.Option(
+            min=1, help="training episodes to collect (default 50; with --resume: as started)"
+        ),
+    ] = None,
     controller: Annotated[
         str,
         typer.Option(help="random (uniform over the actions), pid, lqr, run:DIR[:which], ..."),
@@ -489,6 +494,9 @@ def collect_command(
         Path | None, typer.Option(help="folder for the data (default: data/TASK)")
     ] = None,
     force: Annotated[bool, typer.Option(help="replace a non-empty output folder")] = False,
+    resume: Annotated[
+        bool, typer.Option(help="continue the collection in the output folder (same settings)")
+    ] = False,
 ) -> None:
     """Collect episodes under a fixed controller, without learning, for `learn --data`."""
     from loopfit.experiment import collect
@@ -497,8 +505,8 @@ def collect_command(
     task_obj = _task_named(task)
     out = out or Path("data") / task
     try:
-        done = collect(task_obj, out, episodes, controller, seed, epsilon, cycles, force)
-    except (FileExistsError, ValueError) as e:
+        done = collect(task_obj, out, episodes, controller, seed, epsilon, cycles, force, resume)
+    except (FileExistsError, FileNotFoundError, ValueError) as e:
         _fail(str(e))
     console.print(
         f"{done.episodes} episodes of {task} under {controller}: {done.cycles} cycles "

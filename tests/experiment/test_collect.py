@@ -1,5 +1,6 @@
 """Collecting a dataset without learning (`loopfit collect`), then learning from it offline."""
 
+import importlib
 import json
 
 import numpy as np
@@ -91,3 +92,106 @@ def test_collection_errors_name_the_value_and_keep_an_existing_folder(tmp_path):
     assert learned.exit_code == 0, learned.output
     bad = runner.invoke(app, ["collect", "nosuchtask", "--out", str(tmp_path / "x")])
     assert bad.exit_code == 2 and "nosuchtask" in bad.output
+
+
+def _read(folder):
+    from loopfit.data import read_transitions
+
+    return read_transitions(folder / "transitions.parquet")
+
+
+def _same(a, b) -> bool:
+    return all(
+        np.array_equal(getattr(a, name), getattr(b, name))
+        for name in ("state", "action", "next_state", "cost", "episode", "time")
+    )
+
+
+def test_an_interrupted_collection_resumes_to_the_data_of_an_uninterrupted_one(
+    tmp_path, monkeypatch
+):
+    collect_module = importlib.import_module("loopfit.experiment.collect")
+    from loopfit.experiment import collect
+    from loopfit.tasks import make_task
+
+    task = make_task("cartpole-balance")
+    straight = collect(task, tmp_path / "straight", episodes=25, seed=5, epsilon=0.0)
+    real_run = collect_module.run_episodes
+    calls = []
+
+    def interrupted_on_the_third_chunk(*args, **kwargs):
+        calls.append(kwargs["first_episode_id"])
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real_run(*args, **kwargs)
+
+    monkeypatch.setattr(collect_module, "run_episodes", interrupted_on_the_third_chunk)
+    with pytest.raises(KeyboardInterrupt):
+        collect(task, tmp_path / "resumed", episodes=25, seed=5)
+    assert json.loads((tmp_path / "resumed" / "collection.json").read_text())["episodes"] == 20
+    monkeypatch.setattr(collect_module, "run_episodes", real_run)
+    done = collect(task, tmp_path / "resumed", seed=5, resume=True)
+    assert done.episodes == done.planned == 25 and done.cycles == straight.cycles
+    assert _same(_read(tmp_path / "resumed"), _read(tmp_path / "straight"))
+
+
+def test_resume_drops_episodes_the_record_does_not_count_and_can_extend_a_collection(
+    tmp_path, monkeypatch
+):
+    collect_module = importlib.import_module("loopfit.experiment.collect")
+    from loopfit.experiment import collect
+    from loopfit.tasks import make_task
+
+    task = make_task("cartpole-balance")
+    collect(task, tmp_path / "straight", episodes=30, seed=2)
+    real_write = collect_module._atomic_write_text
+    writes = []
+
+    def record_lost_after_the_second_chunk(path, text):
+        writes.append(path)
+        if len(writes) == 2:
+            raise KeyboardInterrupt  # the data of chunk 2 is stored, its record is not
+        real_write(path, text)
+
+    monkeypatch.setattr(collect_module, "_atomic_write_text", record_lost_after_the_second_chunk)
+    with pytest.raises(KeyboardInterrupt):
+        collect(task, tmp_path / "x", episodes=20, seed=2)
+    monkeypatch.setattr(collect_module, "_atomic_write_text", real_write)
+    assert _read(tmp_path / "x").n_episodes == 20
+    assert collect(task, tmp_path / "x", seed=2, resume=True).episodes == 20
+    more = collect(task, tmp_path / "x", episodes=30, seed=2, resume=True)
+    assert more.episodes == 30
+    assert _same(_read(tmp_path / "x"), _read(tmp_path / "straight")), "chunks of 10 align"
+    assert collect(task, tmp_path / "x", seed=2, resume=True).cycles == more.cycles, "no-op"
+
+
+def test_resume_errors_name_the_setting_that_differs(tmp_path):
+    from typer.testing import CliRunner
+
+    from loopfit.cli import app
+    from loopfit.experiment import collect
+    from loopfit.tasks import make_task
+
+    task = make_task("cartpole-balance")
+    with pytest.raises(FileNotFoundError, match="nothing to resume"):
+        collect(task, tmp_path / "none", resume=True)
+    collect(task, tmp_path / "a", episodes=3, seed=1)
+    with pytest.raises(ValueError, match="collected with seed 1, not 2"):
+        collect(task, tmp_path / "a", seed=2, resume=True)
+    with pytest.raises(ValueError, match="collected with controller 'random', not 'lqr'"):
+        collect(task, tmp_path / "a", seed=1, controller="lqr", resume=True)
+    with pytest.raises(ValueError, match="already holds 3 episodes"):
+        collect(task, tmp_path / "a", episodes=2, seed=1, resume=True)
+    with pytest.raises(ValueError, match="one of force"):
+        collect(task, tmp_path / "a", seed=1, force=True, resume=True)
+    with pytest.raises(FileExistsError, match="--resume to continue"):
+        collect(task, tmp_path / "a", seed=1)
+    out = str(tmp_path / "a")
+    resumed = CliRunner().invoke(
+        app,
+        ["collect", "cartpole-balance", "--out", out, "--seed", "1", "--resume", "--episodes", "5"],
+    )
+    assert resumed.exit_code == 0, resumed.output
+    assert "5 episodes of cartpole-balance" in resumed.output
+    wrong = CliRunner().invoke(app, ["collect", "cartpole-balance", "--out", out, "--resume"])
+    assert wrong.exit_code != 0 and "collected with seed 1, not 0" in wrong.output

@@ -7,6 +7,12 @@ controller (uniformly random actions by default, or a designed or learned one, o
 epsilon-greedy), stored as ``transitions.parquet`` for ``loopfit learn TASK --data DIR``.
 The episodes are appended in chunks, atomically, so an interrupted collection keeps the
 chunks it finished; ``collection.json`` says what was collected, how and how much.
+
+Randomness follows the learning run's convention: episode k's start state is drawn from
+``default_rng([seed, k])``, and a chunk's random actions and noise from its first episode's
+Generator. A chunk is therefore a function of the seed and its episode ids alone, and
+``resume=True`` continues an interrupted collection with exactly the data an uninterrupted one
+would have stored.
 """
 
 from __future__ import annotations
@@ -20,7 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from loopfit.control.base import DiscreteController, RandomController, on_action_set
-from loopfit.data.store import TransitionStore
+from loopfit.data.store import TransitionStore, read_transitions
+from loopfit.data.transitions import Transitions
 from loopfit.experiment.run import _atomic_write_text, environment_info
 from loopfit.learn.base import epsilon_greedy
 from loopfit.loop import run_episodes
@@ -40,6 +47,8 @@ class Collection:
     seed: int
     epsilon: float
     cycles_per_episode: int
+    planned: int = 0
+    """Episodes asked for; ``episodes`` counts those stored."""
     cycles: int = 0
     interaction_time_s: float = 0.0
     failures: int = 0
@@ -69,48 +78,65 @@ def collection_controller(
     return epsilon_greedy(on_action_set(designed, task.actions), epsilon, rng)
 
 
+_SETTINGS = ("task", "controller", "seed", "epsilon", "cycles_per_episode")
+"""Fields of ``collection.json`` a resumed collection must repeat."""
+
+
 def collect(
     task: Task,
     out: str | Path,
-    episodes: int = 50,
+    episodes: int | None = None,
     controller: str = "random",
     seed: int = 0,
     epsilon: float = 0.0,
     cycles: int | None = None,
     force: bool = False,
+    resume: bool = False,
 ) -> Collection:
     """Run ``episodes`` training episodes of ``task`` under ``controller``; store them at ``out``.
 
-    Start states are the task's training starts, drawn with ``seed``, as are the random
-    actions; episodes last ``cycles`` (default: the task's training length) unless they end
-    in failure or at a terminal goal. ``out`` gets ``transitions.parquet`` and
-    ``collection.json``.
+    Start states are the task's training starts; episodes last ``cycles`` (default: the task's
+    training length) unless they end in failure or at a terminal goal. ``out`` gets
+    ``transitions.parquet`` and ``collection.json``. ``episodes`` defaults to 50.
+
+    ``resume`` continues the collection at ``out`` (same task, controller, seed, epsilon and
+    cycles, else a ValueError names the difference) up to ``episodes``, by default the count it
+    was started with. Episodes stored beyond what ``collection.json`` counts (an interruption
+    between the two writes) are dropped and collected again.
     """
-    if not isinstance(episodes, int) or episodes < 1:
+    if episodes is not None and (not isinstance(episodes, int) or episodes < 1):
         raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
     length = task.train_cycles if cycles is None else cycles
     if not isinstance(length, int) or length < 1:
         raise ValueError(f"cycles must be an integer >= 1, got {cycles!r}")
+    if force and resume:
+        raise ValueError("choose one of force (start afresh) and resume (continue)")
     folder = Path(out)
-    if folder.exists() and any(folder.iterdir()):
-        if not force:
-            raise FileExistsError(f"output folder {folder} is not empty; pass --force")
-        shutil.rmtree(folder)
-    rng = np.random.default_rng(seed)
-    policy = collection_controller(task, controller, rng, epsilon)
-    folder.mkdir(parents=True, exist_ok=True)
+    record = Collection(task.name, controller, 0, seed, epsilon, length, episodes or 50)
     plant = task.plant
-    store = TransitionStore(
-        folder / "transitions.parquet",
-        plant.state_names,
-        [v.name for v in plant.input_variables],
-    )
-    record = Collection(task.name, controller, 0, seed, epsilon, length)
-    starts = task.sample_train_starts(rng, episodes)
-    started = time.perf_counter()
-    for first in range(0, episodes, CHUNK_EPISODES):
-        chunk = starts[first : first + CHUNK_EPISODES]
-        rollout = run_episodes(task, policy, chunk, length, first_episode_id=first, rng=rng)
+    names = (plant.state_names, [v.name for v in plant.input_variables])
+    if resume:
+        record, stored = _resumed(folder, record, episodes)
+        store = TransitionStore(folder / "transitions.parquet", *names, initial=stored)
+    else:
+        if folder.exists() and any(folder.iterdir()):
+            if not force:
+                raise FileExistsError(
+                    f"output folder {folder} is not empty; pass --force to replace it or "
+                    "--resume to continue it"
+                )
+            shutil.rmtree(folder)
+        collection_controller(task, controller, np.random.default_rng(seed), epsilon)  # check
+        folder.mkdir(parents=True, exist_ok=True)
+        store = TransitionStore(folder / "transitions.parquet", *names)
+    started = time.perf_counter() - record.wall_s
+    while record.episodes < record.planned:
+        first = record.episodes
+        ids = range(first, min(first + CHUNK_EPISODES, record.planned))
+        rngs = [np.random.default_rng([seed, k]) for k in ids]
+        chunk = np.concatenate([task.sample_train_starts(rng, 1) for rng in rngs])
+        policy = collection_controller(task, controller, rngs[0], epsilon)
+        rollout = run_episodes(task, policy, chunk, length, first_episode_id=first, rng=rngs[0])
         store.append(rollout.transitions)
         record.episodes += len(chunk)
         record.cycles += len(rollout.transitions)
@@ -119,3 +145,33 @@ def collect(
         record.wall_s = time.perf_counter() - started
         _atomic_write_text(folder / "collection.json", json.dumps(asdict(record), indent=2))
     return record
+
+
+def _resumed(
+    folder: Path, asked: Collection, episodes: int | None
+) -> tuple[Collection, Transitions]:
+    """The stored record (checked against ``asked``, extended to ``episodes``) and the
+    transitions of the episodes it counts."""
+    path = folder / "collection.json"
+    if not path.exists():
+        raise FileNotFoundError(f"nothing to resume: {path} does not exist")
+    stored = json.loads(path.read_text())
+    for name in _SETTINGS:
+        if stored.get(name) != getattr(asked, name):
+            raise ValueError(
+                f"{folder} was collected with {name} {stored.get(name)!r}, not "
+                f"{getattr(asked, name)!r}; resume with the same settings"
+            )
+    record = Collection(**{**stored, "planned": stored.get("planned") or stored["episodes"]})
+    if episodes is not None:
+        if episodes < record.episodes:
+            raise ValueError(
+                f"{folder} already holds {record.episodes} episodes; episodes must be at least "
+                f"that, got {episodes}"
+            )
+        record.planned = episodes
+    data = folder / "transitions.parquet"
+    kept = read_transitions(data) if data.exists() else None
+    if kept is not None:
+        kept = kept.select(kept.episode < record.episodes)
+    return record, kept
