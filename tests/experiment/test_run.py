@@ -234,6 +234,37 @@ def test_offline_selection_by_fqe_tests_only_the_chosen_policy(tmp_path):
     ).read_bytes()
 
 
+def test_offline_selection_by_fqe_ranks_a_continuous_policy(tmp_path):
+    from loopfit.experiment import RunDirectory, learn_offline
+    from loopfit.learn.fqe import fqe_config
+
+    path = _random_balance_data(tmp_path, episodes=10)
+    config = LearnConfig(
+        task="cartpole-balance",
+        learner="nfqca",
+        options={
+            "critic_hidden": [6],
+            "actor_hidden": [4],
+            "critic_rprop": {"epochs": 10},
+            "actor_rprop": {"epochs": 10},
+        },
+    )
+    fqe = fqe_config(hidden=(6,), rprop=RpropConfig(epochs=10))
+    out = tmp_path / "nfqca"
+    summary = learn_offline(
+        config, path, out, 2, select="fqe", candidates=[1, 2], fqe_iterations=3, fqe=fqe
+    )
+    ranking = summary.selection["ranking"]
+    assert sorted(k for k, _ in ranking) == [1, 2] and all(np.isfinite(c) for _, c in ranking)
+    chosen = out / "candidates" / f"iteration-{summary.selection['chosen_iteration']:04d}"
+    stored = sorted(p.name for p in chosen.iterdir())
+    assert any("actor" in name for name in stored), stored
+    run = RunDirectory(out)
+    for name in stored:
+        best = run.path / name.replace("network", "best")
+        assert best.read_bytes() == (chosen / name).read_bytes(), name
+
+
 def test_offline_selection_errors_name_the_value(tmp_path):
     from typer.testing import CliRunner
 
@@ -248,15 +279,7 @@ def test_offline_selection_errors_name_the_value(tmp_path):
         learn_offline(config, path, tmp_path / "a", 2, select="best")
     with pytest.raises(ValueError, match=r"integers in 1..2 .* got \[0, 3\]"):
         learn_offline(config, path, tmp_path / "b", 2, select="fqe", candidates=[0, 3])
-    with pytest.raises(ValueError, match="'nfqca' does not"):
-        learn_offline(
-            LearnConfig(task="cartpole-balance", learner="nfqca"),
-            path,
-            tmp_path / "c",
-            2,
-            select="fqe",
-        )
-    assert not (tmp_path / "a").exists() and not (tmp_path / "c").exists()
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
     runner = CliRunner()
     result = runner.invoke(app, ["learn", "cartpole-balance", "--select", "fqe"])
     assert result.exit_code == 2 and "need --data" in result.output

@@ -75,10 +75,53 @@ def test_estimates_match_the_discounted_path_costs_and_rank_the_cheaper_policy_f
     assert ranking[1][1] == pytest.approx(0.01 / (1 - 0.8), abs=0.005)  # 0.8^25 left out
 
 
+def _continuous_self_loops(task, n: int = 300) -> Transitions:
+    """Every state loops onto itself under a force drawn from U[-10, 10] N, which costs
+    0.01 (u / 10 N)^2 per cycle: a policy holding u costs 0.01 (u / 10)^2 / (1 - gamma)."""
+    rng = np.random.default_rng(1)
+    s = rng.uniform(-0.5, 0.5, size=(n, 4))
+    u = rng.uniform(-10.0, 10.0, size=(n, 1))
+    return Transitions(
+        state=s,
+        action=u,
+        action_index=np.full(n, -1),
+        next_state=s.copy(),
+        cost=0.01 * (u[:, 0] / 10.0) ** 2,
+        failure=np.zeros(n, bool),
+        goal=np.zeros(n, bool),
+        terminal=np.zeros(n, bool),
+        truncated=np.zeros(n, bool),
+        episode=np.arange(n),
+        time=np.zeros(n, np.int64),
+    )
+
+
+def test_a_policy_with_continuous_inputs_is_valued_at_its_own_input():
+    from loopfit.control.base import ConstantController
+
+    task = _task(0.8)
+    data = _continuous_self_loops(task)
+    config = fqe_config(hidden=(10,), rprop={"epochs": 200})
+    forces = {"10 N": 10.0, "5 N": 5.0, "0 N": 0.0}
+    policies = {name: ConstantController(u) for name, u in forces.items()}
+    ranking = dict(rank_policies(task, data, policies, 25, config, states=data.state[:20]))
+    for name, u in forces.items():
+        expected = 0.01 * (u / 10.0) ** 2 / (1 - 0.8)  # 0.8^25 of the weight left out
+        assert ranking[name] == pytest.approx(expected, abs=0.006), name
+    assert list(ranking) == ["0 N", "5 N", "10 N"], "cheapest first"
+
+
 def test_bad_arguments_are_clear_errors():
+    from loopfit.control.base import ConstantController
+
     task = _task(0.9)
-    with pytest.raises(ValueError, match="the task's 2 actions"):
-        FittedQEvaluation(task, Always(np.array([[-1.0], [0.0], [1.0]]), 0))
+    per_action = fqe_config(q_form="per_action")
+    with pytest.raises(ValueError, match="values only the task's 2 actions"):
+        FittedQEvaluation(task, Always(np.array([[-1.0], [0.0], [1.0]]), 0), per_action)
+    with pytest.raises(ValueError, match="q_form='state_action'"):
+        FittedQEvaluation(task, ConstantController(3.0), per_action)
+    with pytest.raises(TypeError, match="must be a Controller"):
+        FittedQEvaluation(task, lambda obs: obs)
     with pytest.raises(ValueError, match="iterations must be an integer >= 1, got 0"):
         evaluate_offline(task, _four_transitions(), Always(task.actions, 0), 0)
     with pytest.raises(ValueError, match="at least one policy"):

@@ -28,8 +28,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from loopfit.data.relabel import relabel
 from loopfit.data.store import TransitionStore, read_transitions
 from loopfit.data.transitions import Transitions
@@ -99,8 +97,9 @@ def learn_offline(
     Evaluation (settings ``fqe``, default :data:`~loopfit.learn.fqe.FQE_DEFAULTS`) over
     ``fqe_iterations`` iterations from the task's test starts, and the cheapest is stored as
     the best policy. ``summary.selection`` records the ranking (``[iteration, estimated path
-    cost]`` pairs, cheapest first), the choice and its one test. It needs a learner with the
-    task's discrete actions (NFQ, NFVI, NFPI, the tabular ones).
+    cost]`` pairs, cheapest first), the choice and its one test. Any learner's policy can be
+    ranked: one on the task's discrete actions (NFQ, NFVI, NFPI, the tabular ones) or one with
+    continuous inputs (NFQCA's actor, valued at its own input by FQE's state-action network).
     """
     if iterations < 1:
         raise ValueError(f"iterations must be >= 1, got {iterations!r}")
@@ -116,11 +115,6 @@ def learn_offline(
     task = config.make_task()
     transitions = relabel(read_transitions(source), task)
     learner = make_learner(config.learner, task, config.learner_settings(), seed=config.seed)
-    if select == "fqe" and not _has_discrete_actions(learner, task):
-        raise ValueError(
-            f"select='fqe' needs a learner choosing among the task's discrete actions; "
-            f"{config.learner!r} does not (use select='test')"
-        )
     if force and run.path.exists():
         shutil.rmtree(run.path)
     run.path.mkdir(parents=True, exist_ok=True)
@@ -191,11 +185,6 @@ def _checked_candidates(candidates: Sequence[int] | None, iterations: int) -> li
             f"got {list(candidates or [])!r}"
         )
     return chosen
-
-
-def _has_discrete_actions(learner: BatchLearner, task: Task) -> bool:
-    actions = getattr(learner.controller(), "actions", None)
-    return actions is not None and np.shape(actions) == np.shape(task.actions)
 
 
 def _evaluation_columns(ev: Evaluation) -> dict[str, Any]:

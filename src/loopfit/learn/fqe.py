@@ -18,6 +18,12 @@ distribution is part of the task, not interaction).
 
 Hint-to-goal is off by default: a hint claims zero path cost at the goal, which holds for a
 policy that stays there, not for every policy evaluated.
+
+The evaluated policy may choose among the task's discrete actions (NFQ's greedy policy, a
+tabular one: Q(s', pi(s')) is read off the network's values of those actions) or output any
+input (NFQCA's actor, DDPG's, a designed controller): the state-action network then values
+Q(s', pi(s')) at the policy's own input, as NFQCA's critic does. The policy must be a function
+of the observation alone: FQE queries it on the stored successors in no particular order.
 """
 
 from __future__ import annotations
@@ -26,8 +32,9 @@ from collections.abc import Mapping
 from dataclasses import replace
 
 import numpy as np
+import torch
 
-from loopfit.control.base import DiscreteController
+from loopfit.control.base import Controller, DiscreteController
 from loopfit.data.transitions import Transitions
 from loopfit.learn.nfq import NFQ, NFQConfig
 from loopfit.tasks.base import Task
@@ -40,10 +47,11 @@ from fresh weights each iteration, no hints (module doc)."""
 class FittedQEvaluation(NFQ):
     """NFQ's pattern set and fit with the successor valued under ``policy`` (module doc).
 
-    ``policy`` picks among the task's actions (a :class:`DiscreteController` on
-    ``task.actions``: a greedy NFQ policy, a tabular one, ...). :meth:`value` is the estimated
-    path cost V(s) = Q(o, pi(o)); :meth:`controller` stays NFQ's greedy policy of the fitted Q,
-    i.e. one step of policy improvement over ``policy``.
+    ``policy`` is a :class:`DiscreteController` on ``task.actions`` or any other
+    :class:`Controller` (valued at its own input by the state-action network; a per-action
+    network knows only the task's actions). :meth:`value` is the estimated path cost
+    V(s) = Q(o, pi(o)); :meth:`controller` stays NFQ's greedy policy of the fitted Q, i.e. one
+    step of policy improvement over ``policy``.
     """
 
     name = "fqe"
@@ -51,23 +59,37 @@ class FittedQEvaluation(NFQ):
     def __init__(
         self,
         task: Task,
-        policy: DiscreteController,
+        policy: Controller,
         config: NFQConfig | None = None,
         seed: int = 0,
     ) -> None:
+        if not isinstance(policy, Controller):
+            raise TypeError(f"the evaluated policy must be a Controller, got {policy!r}")
+        config = config or FQE_DEFAULTS
         actions = np.asarray(getattr(policy, "actions", None))
-        if actions.shape != task.actions.shape or not np.allclose(actions, task.actions):
+        #: True when the policy picks among the task's actions (its values are read per action)
+        self.on_task_actions = isinstance(policy, DiscreteController) and (
+            actions.shape == task.actions.shape and np.allclose(actions, task.actions)
+        )
+        if not self.on_task_actions and config.q_form == "per_action":
             raise ValueError(
-                f"the evaluated policy must choose among the task's {task.n_actions} actions "
-                f"{task.actions.ravel().tolist()}, got {getattr(policy, 'actions', None)!r}"
+                f"a per-action Q network values only the task's {task.n_actions} actions "
+                f"{task.actions.ravel().tolist()}; evaluate a policy with other inputs with "
+                "q_form='state_action'"
             )
-        super().__init__(task, config or FQE_DEFAULTS, seed=seed)
+        super().__init__(task, config, seed=seed)
         self.policy = policy
 
     def successor_values(self, next_obs: np.ndarray) -> np.ndarray:
         """Q(s', pi(s')) (N,): the successor valued under the policy (NFQ's targets use it)."""
-        chosen = np.asarray(self.policy.act_index(next_obs), dtype=np.int64)
-        return self.q_values(next_obs)[np.arange(len(chosen)), chosen]
+        if self.on_task_actions:
+            policy: DiscreteController = self.policy  # type: ignore[assignment]
+            chosen = np.asarray(policy.act_index(next_obs), dtype=np.int64)
+            return self.q_values(next_obs)[np.arange(len(chosen)), chosen]
+        inputs = np.asarray(self.policy.act(next_obs), dtype=np.float64)
+        pairs = torch.as_tensor(np.concatenate([next_obs, inputs], 1), dtype=torch.float32)
+        q = [n.forward_normalised(n.normalise(pairs)) for n in self.averaged_nets()]
+        return torch.stack(q).mean(0).reshape(-1).numpy().astype(np.float64)
 
     def value(self, states: np.ndarray) -> np.ndarray:
         """Estimated path cost (B,) of the policy from plant states ``states`` (B, n)."""
@@ -77,7 +99,7 @@ class FittedQEvaluation(NFQ):
 def evaluate_offline(
     task: Task,
     transitions: Transitions,
-    policy: DiscreteController,
+    policy: Controller,
     iterations: int = 60,
     config: NFQConfig | None = None,
     seed: int = 0,
@@ -100,7 +122,7 @@ def evaluate_offline(
 def rank_policies(
     task: Task,
     transitions: Transitions,
-    policies: Mapping[str, DiscreteController],
+    policies: Mapping[str, Controller],
     iterations: int = 60,
     config: NFQConfig | None = None,
     seed: int = 0,
