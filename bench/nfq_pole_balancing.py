@@ -26,6 +26,11 @@ Q Evaluation (:mod:`loopfit.learn.fqe`, N iterations on the same random episodes
 each one's path cost from the test starts, and the row "FQE's choice" counts the trials whose
 cheapest estimate is a successful policy: what a user without a test set gets beside "final
 policy".
+
+``--learner nfqca`` runs the same protocol with NFQCA (its default settings,
+:class:`loopfit.learn.nfqca.NFQCAConfig`; ``--epochs`` is NFQ's only) on the same episodes:
+its actor's continuous forces are tested as NFQ's greedy policy is, and FQE values them at the
+actor's own input (docs/guide.md). ``--budgets`` runs a subset of the budgets.
 """
 
 from __future__ import annotations
@@ -53,6 +58,7 @@ def run_trial(
     checkpoints: tuple[int, ...],
     test_every_iteration: bool = False,
     fqe_iterations: int = 0,
+    learner: str = "nfq",
 ) -> dict:
     """NFQ on ``episodes`` random episodes of repetition ``repetition``; test at checkpoints,
     and with ``test_every_iteration`` also after every iteration until a policy succeeds;
@@ -60,16 +66,20 @@ def run_trial(
     from loopfit.benchmarking import random_episodes
     from loopfit.evaluation import evaluate
     from loopfit.learn import NFQ, NFQConfig, RpropConfig
+    from loopfit.learn.registry import make_learner
     from loopfit.tasks import make_task
 
     started = time.perf_counter()
     task = make_task("pole-balance")
     data = random_episodes(task, repetition, episodes, of=max(BUDGETS))
-    nfq = NFQ(
-        task,
-        NFQConfig(hidden=(5, 5), rprop=RpropConfig(epochs=epochs), **NFQ_OPTIONS),
-        seed=repetition,
-    )
+    if learner == "nfq":
+        nfq = NFQ(
+            task,
+            NFQConfig(hidden=(5, 5), rprop=RpropConfig(epochs=epochs), **NFQ_OPTIONS),
+            seed=repetition,
+        )
+    else:
+        nfq = make_learner(learner, task, {}, seed=repetition)
     test_starts = task.test_start_states()
     successes: dict[int, bool] = {}
     candidates = {}
@@ -120,9 +130,10 @@ def table(results: dict) -> str:
         + " |",
     ]
     any_label = "any iteration" if results.get("test_every_iteration") else "any checkpoint"
-    labels = [("final", "loopfit, final policy"), ("any", f"loopfit, {any_label}")]
+    who = "loopfit" if results.get("learner", "nfq") == "nfq" else f"loopfit {results['learner']}"
+    labels = [("final", f"{who}, final policy"), ("any", f"{who}, {any_label}")]
     if results.get("fqe"):
-        labels.insert(1, ("fqe", "loopfit, FQE's choice of the checkpoints"))
+        labels.insert(1, ("fqe", f"{who}, FQE's choice of the checkpoints"))
     for key, label in labels:
         cells = []
         for b in results["budgets"]:
@@ -208,12 +219,26 @@ def main() -> None:
         default=0,
         help="rank the checkpoints' policies by Fitted Q Evaluation of this many iterations",
     )
+    parser.add_argument(
+        "--learner", choices=("nfq", "nfqca"), default="nfq", help="the learner fitting the data"
+    )
+    parser.add_argument(
+        "--budgets",
+        default=",".join(map(str, BUDGETS)),
+        help=f"episode budgets to run, comma-separated, of {', '.join(map(str, BUDGETS))}",
+    )
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, default=Path("bench/results/nfq-pole-balancing"))
     parser.add_argument("--quick", action="store_true", help="2 repetitions, 50 and 100 episodes")
     parser.add_argument("--report-only", action="store_true")
     args = parser.parse_args()
-    budgets = BUDGETS
+    try:
+        budgets = tuple(int(b) for b in args.budgets.split(","))
+    except ValueError:
+        parser.error(f"--budgets must be episode counts, got {args.budgets!r}")
+    if not budgets or any(b not in BUDGETS for b in budgets):
+        valid = ", ".join(map(str, BUDGETS))
+        parser.error(f"--budgets must be among {valid}, got {args.budgets!r}")
     if args.quick:
         args.repetitions, args.iterations, budgets = 2, 5, (50, 100)
         args.checkpoints = "3"
@@ -233,6 +258,8 @@ def main() -> None:
     }
     if args.fqe:  # absent when off, so that runs recorded before the option stay valid
         settings["fqe"] = args.fqe
+    if args.learner != "nfq":  # likewise
+        settings["learner"] = args.learner
     same = all(
         stored.get(k, False if k == "test_every_iteration" else None)
         == (list(v) if isinstance(v, tuple) else v)
@@ -243,7 +270,16 @@ def main() -> None:
     jobs = [
         (
             (r, b),
-            (r, b, args.iterations, args.epochs, checkpoints, args.test_every_iteration, args.fqe),
+            (
+                r,
+                b,
+                args.iterations,
+                args.epochs,
+                checkpoints,
+                args.test_every_iteration,
+                args.fqe,
+                args.learner,
+            ),
         )
         for r in range(args.repetitions)
         for b in budgets
@@ -266,6 +302,7 @@ def main() -> None:
             "checkpoints": list(checkpoints),
             "test_every_iteration": args.test_every_iteration,
             **({"fqe": args.fqe} if args.fqe else {}),
+            **({"learner": args.learner} if args.learner != "nfq" else {}),
             "budgets": list(budgets),
             "workers": args.workers,
             "environment": environment_info(),
