@@ -158,7 +158,9 @@ def test_resume_drops_episodes_the_record_does_not_count_and_can_extend_a_collec
         collect(task, tmp_path / "x", episodes=20, seed=2)
     monkeypatch.setattr(collect_module, "_atomic_write_text", real_write)
     assert _read(tmp_path / "x").n_episodes == 20
-    assert collect(task, tmp_path / "x", seed=2, resume=True).episodes == 20
+    assert collect(task, tmp_path / "x", episodes=10, seed=2, resume=True).episodes == 10
+    assert _read(tmp_path / "x").n_episodes == 10, "the uncounted chunk is gone from disk"
+    assert collect(task, tmp_path / "x", episodes=20, seed=2, resume=True).episodes == 20
     more = collect(task, tmp_path / "x", episodes=30, seed=2, resume=True)
     assert more.episodes == 30
     assert _same(_read(tmp_path / "x"), _read(tmp_path / "straight")), "chunks of 10 align"
@@ -186,6 +188,10 @@ def test_resume_errors_name_the_setting_that_differs(tmp_path):
         collect(task, tmp_path / "a", seed=1, force=True, resume=True)
     with pytest.raises(FileExistsError, match="--resume to continue"):
         collect(task, tmp_path / "a", seed=1)
+    collect(task, tmp_path / "lost", episodes=2, seed=1)
+    (tmp_path / "lost" / "transitions.parquet").unlink()
+    with pytest.raises(ValueError, match=r"holds 0 episodes, collection\.json counts 2"):
+        collect(task, tmp_path / "lost", seed=1, resume=True)
     out = str(tmp_path / "a")
     resumed = CliRunner().invoke(
         app,

@@ -118,6 +118,8 @@ def collect(
     if resume:
         record, stored = _resumed(folder, record, episodes)
         store = TransitionStore(folder / "transitions.parquet", *names, initial=stored)
+        if stored is not None:
+            store.flush()  # without the episodes the record does not count
     else:
         if folder.exists() and any(folder.iterdir()):
             if not force:
@@ -149,9 +151,9 @@ def collect(
 
 def _resumed(
     folder: Path, asked: Collection, episodes: int | None
-) -> tuple[Collection, Transitions]:
+) -> tuple[Collection, Transitions | None]:
     """The stored record (checked against ``asked``, extended to ``episodes``) and the
-    transitions of the episodes it counts."""
+    transitions of the episodes it counts (``None`` before the first chunk was stored)."""
     path = folder / "collection.json"
     if not path.exists():
         raise FileNotFoundError(f"nothing to resume: {path} does not exist")
@@ -172,6 +174,10 @@ def _resumed(
         record.planned = episodes
     data = folder / "transitions.parquet"
     kept = read_transitions(data) if data.exists() else None
-    if kept is not None:
-        kept = kept.select(kept.episode < record.episodes)
-    return record, kept
+    held = 0 if kept is None else kept.n_episodes
+    if held < record.episodes:
+        raise ValueError(
+            f"{data} holds {held} episodes, {path.name} counts {record.episodes}: the data is "
+            "incomplete; collect afresh with --force"
+        )
+    return record, kept if kept is None else kept.select(kept.episode < record.episodes)
