@@ -443,9 +443,14 @@ def _print_selection(selection: dict) -> None:
         table.add_row(str(iteration), f"{cost:.4g}", mark)
     console.print(table)
     test = selection["test"]
+    cost = (
+        "stopped at the first failure"
+        if test["cost"] is None
+        else f"cost {test['cost']:.4g} (as in the table above)"
+    )
     console.print(
         f"check on the test set: {'success' if test['success'] else 'no success'}, "
-        f"{test['failures']} failures, cost {test['cost']:.4g} (as in the table above)"
+        f"{test['failures']} failures, {cost}"
     )
 
 

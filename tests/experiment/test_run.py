@@ -222,7 +222,7 @@ def test_offline_selection_by_fqe_tests_only_the_chosen_policy(tmp_path):
     assert (summary.best is not None) == again.success
     assert summary.first_success == summary.best, "one policy was tested"
     expected = again.mean_cycles_outside_goal if task.goal is not None else again.mean_cost
-    assert selection["test"]["cost"] == pytest.approx(expected)
+    assert selection["test"]["cost"] == (pytest.approx(expected) if again.complete else None)
 
     only_last = learn_offline(
         config, path, tmp_path / "last", 3, select="fqe", candidates=[3], fqe_iterations=2, fqe=fqe
@@ -263,6 +263,29 @@ def test_offline_selection_by_fqe_ranks_a_continuous_policy(tmp_path):
     for name in stored:
         best = run.path / name.replace("network", "best")
         assert best.read_bytes() == (chosen / name).read_bytes(), name
+
+
+def test_the_selections_check_is_printed_and_reported_without_a_cost_when_it_stopped(tmp_path):
+    from typer.testing import CliRunner
+
+    from loopfit.cli import app
+    from loopfit.report import write_report
+
+    path = _random_balance_data(tmp_path, episodes=5)
+    out = tmp_path / "run"
+    args = ["learn", "cartpole-balance", "--data", str(path), "--offline-iterations", "2"]
+    args += ["--epochs", "5", "--select", "fqe", "--fqe-iterations", "2", "--no-plots"]
+    result = CliRunner().invoke(app, [*args, "--no-report", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    test = RunDirectory(out).load_summary().selection["test"]
+    printed = " ".join(result.output.split())
+    html = write_report(out).read_text()
+    if test["complete"]:
+        assert test["cost"] is not None and f"cost {test['cost']:.4g}" in printed
+    else:  # five random episodes: the check almost surely stops at a failure
+        assert test["cost"] is None and "stopped at the first failure" in printed
+        assert "stopped at the first failure (no mean cost)" in html
+    assert "Its one test, which the choice did not use" in html
 
 
 def test_offline_selection_errors_name_the_value(tmp_path):

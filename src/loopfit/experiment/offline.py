@@ -234,7 +234,8 @@ def _select_by_fqe(
         "fqe_wall_s": round(fqe_wall_s, 3),
         "test": {
             **{k.removeprefix("eval_"): v for k, v in _evaluation_columns(ev).items()},
-            "cost": record.cost,
+            # a test stopped at the first failure has no meaningful mean cost
+            "cost": record.cost if ev.complete else None,
         },
     }
     if ev.success:  # the one tested policy: the first successful and the best alike

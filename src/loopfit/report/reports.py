@@ -380,6 +380,15 @@ def _published_figure(module: dict | None, data: dict, folder: Path, name: str) 
     )
 
 
+def _checked_cost(cost: float | None) -> str:
+    if cost is None:
+        return "stopped at the first failure (no mean cost)"
+    return (
+        f"cost {cost:.4g} (the mean cycles outside the goal, or the mean path cost for a task "
+        "without one)"
+    )
+
+
 def _selection_section(page: Page, selection: dict) -> None:
     """How an offline run chose its best policy without testing each iteration."""
     test = selection["test"]
@@ -388,8 +397,7 @@ def _selection_section(page: Page, selection: dict) -> None:
         f"{selection['chosen_iteration']}, the lowest path cost that Fitted Q Evaluation "
         f"({selection['fqe_iterations']} iterations, on the same data) estimated among the "
         f"candidates. Its one test, which the choice did not use: "
-        f"{'success' if test['success'] else 'no success'}, cost {test['cost']:.4g} (the mean "
-        "cycles outside the goal, or the mean path cost for a task without one)."
+        f"{'success' if test['success'] else 'no success'}, {_checked_cost(test['cost'])}."
     )
     rows = [
         (k, f"{cost:.4g}", "chosen" if k == selection["chosen_iteration"] else "")
