@@ -486,7 +486,10 @@ def collect_command(
     ] = None,
     controller: Annotated[
         str,
-        typer.Option(help="random (uniform over the actions), pid, lqr, run:DIR[:which], ..."),
+        typer.Option(
+            help="random (uniform over the actions), uniform (over the input bounds, "
+            "continuous), pid, lqr, run:DIR[:which], ..."
+        ),
     ] = "random",
     epsilon: Annotated[
         float, typer.Option(min=0.0, max=1.0, help="share of random actions beside it")

@@ -45,6 +45,19 @@ def test_a_designed_controller_collects_on_the_action_set_and_epsilon_mixes_in_r
     assert mixed.failure.sum() > 0, "all-random actions let the pole fall"
 
 
+def test_uniform_collection_draws_continuous_inputs_within_the_bounds(tmp_path):
+    from loopfit.data import read_transitions
+    from loopfit.experiment import collect
+    from loopfit.tasks import make_task
+
+    task = make_task("cartpole-balance")
+    collect(task, tmp_path / "u", episodes=5, controller="uniform", seed=1)
+    force = read_transitions(tmp_path / "u" / "transitions.parquet").action[:, 0]
+    low, high = task.input_bounds.low[0], task.input_bounds.high[0]
+    assert low <= force.min() < low / 2 and high / 2 < force.max() <= high
+    assert not np.isin(force, task.actions[:, 0]).any(), "not the discrete actions"
+
+
 def test_collection_errors_name_the_value_and_keep_an_existing_folder(tmp_path):
     from typer.testing import CliRunner
 
@@ -53,7 +66,7 @@ def test_collection_errors_name_the_value_and_keep_an_existing_folder(tmp_path):
     from loopfit.tasks import make_task
 
     task = make_task("dcmotor-speed")
-    with pytest.raises(ValueError, match="valid: random, lqr"):
+    with pytest.raises(ValueError, match="valid: random, uniform, lqr"):
         collect(task, tmp_path / "a", controller="bogus")
     with pytest.raises(ValueError, match="episodes must be an integer >= 1, got 0"):
         collect(task, tmp_path / "a", episodes=0)

@@ -7,6 +7,7 @@ from loopfit.control.base import (
     EpsilonGreedy,
     NearestAction,
     RandomController,
+    UniformRandomController,
 )
 from loopfit.control.linear import LinearStateFeedback, nfq2005_cartpole_controller
 from loopfit.control.lqr import LQRDesign, design_lqr
@@ -29,6 +30,7 @@ __all__ = [
     "PIDChannel",
     "PIDSetup",
     "RandomController",
+    "UniformRandomController",
     "bang_bang",
     "design_lqr",
     "genetic_algorithm",

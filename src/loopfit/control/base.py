@@ -62,6 +62,23 @@ class RandomController(DiscreteController):
         return self.rng.integers(0, len(self.actions), size=len(observations))
 
 
+class UniformRandomController(Controller):
+    """Inputs drawn uniformly from the box [``low``, ``high``] (per input), from an explicit
+    Generator: random exploration for learners with continuous inputs (NFQCA, DDPG)."""
+
+    def __init__(self, low: np.ndarray, high: np.ndarray, rng: np.random.Generator) -> None:
+        self.low = np.atleast_1d(np.asarray(low, dtype=np.float64))
+        self.high = np.atleast_1d(np.asarray(high, dtype=np.float64))
+        if self.low.shape != self.high.shape or not np.all(np.isfinite(self.low)):
+            raise ValueError(f"need finite bounds of one shape, got {low!r} and {high!r}")
+        if not np.all(np.isfinite(self.high)) or np.any(self.low > self.high):
+            raise ValueError(f"need finite bounds with low <= high, got {low!r} and {high!r}")
+        self.rng = rng
+
+    def act(self, observations: np.ndarray) -> np.ndarray:
+        return self.rng.uniform(self.low, self.high, size=(len(observations), len(self.low)))
+
+
 class EpsilonGreedy(DiscreteController):
     """With probability ``epsilon`` a uniformly random action, else the wrapped controller's."""
 

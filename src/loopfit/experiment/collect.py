@@ -25,7 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.control.base import DiscreteController, RandomController, on_action_set
+from loopfit.control.base import (
+    Controller,
+    RandomController,
+    UniformRandomController,
+    on_action_set,
+)
 from loopfit.data.store import TransitionStore, read_transitions
 from loopfit.data.transitions import Transitions
 from loopfit.experiment.run import _atomic_write_text, environment_info
@@ -59,21 +64,28 @@ class Collection:
 
 def collection_controller(
     task: Task, spec: str, rng: np.random.Generator, epsilon: float = 0.0
-) -> DiscreteController:
-    """The controller that collects: ``random`` (uniform over the task's actions) or any spec
-    of :func:`loopfit.compare.resolve_controller` (``pid``, ``lqr``, ``run:DIR[:which]``, ...)
+) -> Controller:
+    """The controller that collects: ``random`` (uniform over the task's actions), ``uniform``
+    (uniform over the task's input bounds, continuous: data for NFQCA and DDPG) or any spec of
+    :func:`loopfit.compare.resolve_controller` (``pid``, ``lqr``, ``run:DIR[:which]``, ...)
     mapped onto the task's action set, epsilon-greedy with ``epsilon`` > 0."""
     if not 0.0 <= epsilon <= 1.0:
         raise ValueError(f"epsilon must be in [0, 1], got {epsilon!r}")
     if spec == "random":
         return RandomController(task.actions, rng)
+    if spec == "uniform":
+        bounds = task.input_bounds
+        assert bounds is not None  # a Task always has them (the action set's range by default)
+        return UniformRandomController(np.array(bounds.low), np.array(bounds.high), rng)
     from loopfit.compare import SPECS_HELP, resolve_controller
 
     try:
         _, designed = resolve_controller(task, spec)
     except ValueError as e:
         if str(e).startswith("unknown controller"):
-            raise ValueError(f"unknown controller {spec!r}; valid: random, {SPECS_HELP}") from e
+            raise ValueError(
+                f"unknown controller {spec!r}; valid: random, uniform, {SPECS_HELP}"
+            ) from e
         raise
     return epsilon_greedy(on_action_set(designed, task.actions), epsilon, rng)
 
