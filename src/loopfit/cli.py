@@ -443,15 +443,16 @@ def _print_selection(selection: dict) -> None:
         table.add_row(str(iteration), f"{cost:.4g}", mark)
     console.print(table)
     test = selection["test"]
-    cost = (
-        "stopped at the first failure"
-        if test["cost"] is None
-        else f"cost {test['cost']:.4g} (as in the table above)"
-    )
-    console.print(
-        f"check on the test set: {'success' if test['success'] else 'no success'}, "
-        f"{test['failures']} failures, {cost}"
-    )
+    if test["cost"] is None:  # the test stopped in the cycle of the first failure
+        outcome = (
+            f"no success, stopped at the first failure ({test['failures']} starts failed in "
+            "that cycle)"
+        )
+    else:
+        verdict = "success" if test["success"] else "no success"
+        outcome = f"{verdict}, {test['failures']} failures, cost {test['cost']:.4g}"
+        outcome += " (as in the table above)"
+    console.print(f"check on the test set: {outcome}")
 
 
 def _print_summary(summary) -> None:
