@@ -30,12 +30,15 @@ policy".
 ``--learner nfqca`` runs the same protocol with NFQCA (its default settings,
 :class:`loopfit.learn.nfqca.NFQCAConfig`; ``--epochs`` is NFQ's only) on the same episodes:
 its actor's continuous forces are tested as NFQ's greedy policy is, and FQE values them at the
-actor's own input (docs/guide.md). ``--budgets`` runs a subset of the budgets.
+actor's own input (docs/guide.md). ``--nfqca-options '{"reinitialise": true}'`` sets NFQCA
+settings (a JSON object of :class:`~loopfit.learn.nfqca.NFQCAConfig` fields). ``--budgets``
+runs a subset of the budgets.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from pathlib import Path
 
@@ -59,6 +62,7 @@ def run_trial(
     test_every_iteration: bool = False,
     fqe_iterations: int = 0,
     learner: str = "nfq",
+    learner_options: dict | None = None,
 ) -> dict:
     """NFQ on ``episodes`` random episodes of repetition ``repetition``; test at checkpoints,
     and with ``test_every_iteration`` also after every iteration until a policy succeeds;
@@ -79,7 +83,7 @@ def run_trial(
             seed=repetition,
         )
     else:
-        nfq = make_learner(learner, task, {}, seed=repetition)
+        nfq = make_learner(learner, task, dict(learner_options or {}), seed=repetition)
     test_starts = task.test_start_states()
     successes: dict[int, bool] = {}
     candidates = {}
@@ -131,6 +135,8 @@ def table(results: dict) -> str:
     ]
     any_label = "any iteration" if results.get("test_every_iteration") else "any checkpoint"
     who = "loopfit" if results.get("learner", "nfq") == "nfq" else f"loopfit {results['learner']}"
+    if results.get("nfqca_options"):
+        who += " (" + ", ".join(f"{k} {v}" for k, v in results["nfqca_options"].items()) + ")"
     labels = [("final", f"{who}, final policy"), ("any", f"{who}, {any_label}")]
     if results.get("fqe"):
         labels.insert(1, ("fqe", f"{who}, FQE's choice of the checkpoints"))
@@ -223,6 +229,11 @@ def main() -> None:
         "--learner", choices=("nfq", "nfqca"), default="nfq", help="the learner fitting the data"
     )
     parser.add_argument(
+        "--nfqca-options",
+        default="",
+        help="NFQCA settings as a JSON object, e.g. '{\"reinitialise\": true}' (--learner nfqca)",
+    )
+    parser.add_argument(
         "--budgets",
         default=",".join(map(str, BUDGETS)),
         help=f"episode budgets to run, comma-separated, of {', '.join(map(str, BUDGETS))}",
@@ -260,6 +271,23 @@ def main() -> None:
         settings["fqe"] = args.fqe
     if args.learner != "nfq":  # likewise
         settings["learner"] = args.learner
+    try:
+        nfqca_options = json.loads(args.nfqca_options) if args.nfqca_options else {}
+    except json.JSONDecodeError as e:
+        parser.error(f"--nfqca-options must be a JSON object, got {args.nfqca_options!r}: {e}")
+    if not isinstance(nfqca_options, dict) or (nfqca_options and args.learner != "nfqca"):
+        parser.error(
+            f"--nfqca-options must be a JSON object and needs --learner nfqca, got "
+            f"{args.nfqca_options!r}"
+        )
+    if nfqca_options:
+        from loopfit.learn.registry import learner_config
+
+        try:
+            learner_config("nfqca", nfqca_options)
+        except (TypeError, ValueError) as e:
+            parser.error(f"--nfqca-options: {e}")
+        settings["nfqca_options"] = nfqca_options
     same = all(
         stored.get(k, False if k == "test_every_iteration" else None)
         == (list(v) if isinstance(v, tuple) else v)
@@ -279,6 +307,7 @@ def main() -> None:
                 args.test_every_iteration,
                 args.fqe,
                 args.learner,
+                nfqca_options,
             ),
         )
         for r in range(args.repetitions)
@@ -303,6 +332,7 @@ def main() -> None:
             "test_every_iteration": args.test_every_iteration,
             **({"fqe": args.fqe} if args.fqe else {}),
             **({"learner": args.learner} if args.learner != "nfq" else {}),
+            **({"nfqca_options": nfqca_options} if nfqca_options else {}),
             "budgets": list(budgets),
             "workers": args.workers,
             "environment": environment_info(),

@@ -311,7 +311,16 @@ def test_table_1_fqe_ranks_the_checkpoints_and_counts_the_chosen_ones_success():
 
 def test_table_1_with_nfqca_tests_and_ranks_its_actor_policies():
     table1 = _load("nfq_pole_balancing")
-    record = table1.run_trial(0, 50, 2, 20, (1,), fqe_iterations=2, learner="nfqca")
+    record = table1.run_trial(
+        0,
+        50,
+        2,
+        20,
+        (1,),
+        fqe_iterations=2,
+        learner="nfqca",
+        learner_options={"reinitialise": True},
+    )
     fqe = record["fqe"]
     assert sorted(fqe["estimates"]) == ["1", "2"] and sorted(record["success_at_iteration"]) == [
         1,
@@ -325,6 +334,8 @@ def test_table_1_with_nfqca_tests_and_ranks_its_actor_policies():
         "rows": table1.summarise([record], (50,), 1),
     }
     assert "| loopfit nfqca, FQE's choice of the checkpoints |" in table1.table(results)
+    results["nfqca_options"] = {"reinitialise": True}
+    assert "| loopfit nfqca (reinitialise True), final policy |" in table1.table(results)
 
 
 def test_a_report_only_pass_keeps_the_runs_date_and_wall_time(tmp_path):
