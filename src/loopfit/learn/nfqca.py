@@ -96,7 +96,10 @@ class NFQCAConfig:
         after iteration (to ~1e5 after 100 iterations on ``cartpole-balance``), its sigmoid
         units saturate and Q(o, a) turns into a staircase whose action gradient is zero almost
         everywhere, so the actor stops improving. The actor is kept either way: it is the
-        policy being improved, and its fit starts from the current one.
+        policy being improved, and its fit starts from the current one. Offline, on Table 1's
+        random pole episodes, fresh critic weights turned 0 of 20 successful final policies
+        into 15 of 20 (docs/benchmarks.md); the default stays False, the setting of the
+        recorded online benchmarks.
     exploration_noise
         ``"gaussian"`` (noise on the policy output, as above) or ``"uniform"``: with probability
         ``exploration`` the input of a cycle is drawn uniformly from the bounds instead of the
