@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import shutil
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -63,20 +64,22 @@ class Collection:
 
 
 def collection_controller(
-    task: Task, spec: str, rng: np.random.Generator, epsilon: float = 0.0
-) -> Controller:
-    """The controller that collects: ``random`` (uniform over the task's actions), ``uniform``
-    (uniform over the task's input bounds, continuous: data for NFQCA and DDPG) or any spec of
-    :func:`loopfit.compare.resolve_controller` (``pid``, ``lqr``, ``run:DIR[:which]``, ...)
-    mapped onto the task's action set, epsilon-greedy with ``epsilon`` > 0."""
+    task: Task, spec: str, epsilon: float = 0.0
+) -> Callable[[np.random.Generator], Controller]:
+    """The controller that collects, for a chunk's Generator: ``random`` (uniform over the
+    task's actions), ``uniform`` (uniform over the task's input bounds, continuous: data for
+    NFQCA and DDPG) or any spec of :func:`loopfit.compare.resolve_controller` (``pid``,
+    ``lqr``, ``run:DIR[:which]``, ...) mapped onto the task's action set, epsilon-greedy with
+    ``epsilon`` > 0. The spec is resolved (and a run's networks loaded) once, here."""
     if not 0.0 <= epsilon <= 1.0:
         raise ValueError(f"epsilon must be in [0, 1], got {epsilon!r}")
     if spec == "random":
-        return RandomController(task.actions, rng)
+        return lambda rng: RandomController(task.actions, rng)
     if spec == "uniform":
         bounds = task.input_bounds
         assert bounds is not None  # a Task always has them (the action set's range by default)
-        return UniformRandomController(np.array(bounds.low), np.array(bounds.high), rng)
+        low, high = np.array(bounds.low), np.array(bounds.high)
+        return lambda rng: UniformRandomController(low, high, rng)
     from loopfit.compare import SPECS_HELP, resolve_controller
 
     try:
@@ -87,7 +90,8 @@ def collection_controller(
                 f"unknown controller {spec!r}; valid: random, uniform, {SPECS_HELP}"
             ) from e
         raise
-    return epsilon_greedy(on_action_set(designed, task.actions), epsilon, rng)
+    on_actions = on_action_set(designed, task.actions)  # reset by every rollout
+    return lambda rng: epsilon_greedy(on_actions, epsilon, rng)
 
 
 _SETTINGS = ("task", "controller", "seed", "epsilon", "cycles_per_episode")
@@ -124,6 +128,7 @@ def collect(
     if force and resume:
         raise ValueError("choose one of force (start afresh) and resume (continue)")
     folder = Path(out)
+    policy_for = collection_controller(task, controller, epsilon)
     record = Collection(task.name, controller, 0, seed, epsilon, length, episodes or 50)
     plant = task.plant
     names = (plant.state_names, [v.name for v in plant.input_variables])
@@ -140,7 +145,6 @@ def collect(
                     "--resume to continue it"
                 )
             shutil.rmtree(folder)
-        collection_controller(task, controller, np.random.default_rng(seed), epsilon)  # check
         folder.mkdir(parents=True, exist_ok=True)
         store = TransitionStore(folder / "transitions.parquet", *names)
     started = time.perf_counter() - record.wall_s
@@ -149,8 +153,9 @@ def collect(
         ids = range(first, min(first + CHUNK_EPISODES, record.planned))
         rngs = [np.random.default_rng([seed, k]) for k in ids]
         chunk = np.concatenate([task.sample_train_starts(rng, 1) for rng in rngs])
-        policy = collection_controller(task, controller, rngs[0], epsilon)
-        rollout = run_episodes(task, policy, chunk, length, first_episode_id=first, rng=rngs[0])
+        rollout = run_episodes(
+            task, policy_for(rngs[0]), chunk, length, first_episode_id=first, rng=rngs[0]
+        )
         store.append(rollout.transitions)
         record.episodes += len(chunk)
         record.cycles += len(rollout.transitions)
@@ -192,4 +197,6 @@ def _resumed(
             f"{data} holds {held} episodes, {path.name} counts {record.episodes}: the data is "
             "incomplete; collect afresh with --force"
         )
-    return record, kept if kept is None else kept.select(kept.episode < record.episodes)
+    if kept is not None:
+        kept = kept.select(kept.episode < record.episodes)
+    return record, kept

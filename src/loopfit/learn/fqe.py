@@ -32,7 +32,6 @@ from collections.abc import Mapping
 from dataclasses import replace
 
 import numpy as np
-import torch
 
 from loopfit.control.base import Controller, DiscreteController
 from loopfit.data.transitions import Transitions
@@ -86,10 +85,9 @@ class FittedQEvaluation(NFQ):
             policy: DiscreteController = self.policy  # type: ignore[assignment]
             chosen = np.asarray(policy.act_index(next_obs), dtype=np.int64)
             return self.q_values(next_obs)[np.arange(len(chosen)), chosen]
-        inputs = np.asarray(self.policy.act(next_obs), dtype=np.float64)
-        pairs = torch.as_tensor(np.concatenate([next_obs, inputs], 1), dtype=torch.float32)
-        q = [n.forward_normalised(n.normalise(pairs)) for n in self.averaged_nets()]
-        return torch.stack(q).mean(0).reshape(-1).numpy().astype(np.float64)
+        pairs = np.concatenate([next_obs, self.policy.act(next_obs)], 1)
+        q = np.mean([n.predict(pairs)[:, 0] for n in self.averaged_nets()], axis=0)
+        return q.astype(np.float64)
 
     def value(self, states: np.ndarray) -> np.ndarray:
         """Estimated path cost (B,) of the policy from plant states ``states`` (B, n)."""
