@@ -28,9 +28,9 @@ from typing import Any
 
 import numpy as np
 
+from loopfit import loop  # a module, not its names: loopfit.loop imports loopfit.control
 from loopfit.control.base import Controller, IncrementalOutput
 from loopfit.control.pid import PID, PIDChannel
-from loopfit.loop import run_episodes
 from loopfit.tasks.base import Task
 
 Fitness = Callable[[np.ndarray], np.ndarray]
@@ -177,7 +177,7 @@ def pid_fitness(
     def fitness(genomes: np.ndarray) -> np.ndarray:
         P = len(genomes)
         gains = np.repeat(setup.gains(genomes), S, axis=0)  # episode p*S + s
-        rollout = run_episodes(
+        rollout = loop.run_episodes(
             task,
             setup.controller(gains, task.plant.dt_s),
             np.tile(starts, (P, 1)),
@@ -248,7 +248,7 @@ def tune_pid_pareto(
     def objectives(trial: optuna.Trial) -> tuple[float, float, float]:
         genome = np.array([trial.suggest_float(f"g{i}", low, high) for i in range(genes)])
         gains = setup.gains(genome[None])[0]
-        rollout = run_episodes(
+        rollout = loop.run_episodes(
             task,
             setup.controller(gains, task.plant.dt_s),
             starts,
