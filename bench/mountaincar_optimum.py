@@ -1,33 +1,43 @@
 """The mountain car's near-optimal cost on loopfit's test starts, by exhaustive search.
 
-Run with ``loopfit bench mountaincar-optimum [--starts 40] [--horizon 70]``. For each of the
-first ``--starts`` test starts of ``mountaincar`` every bang-bang input sequence with up to
-three switches (u = +-4, switching times 0..horizon) is simulated in one batch; the fewest
-cycles to the goal without failing is the start's minimum over that family. Minimum-time
-control of this second-order system is bang-bang, so the mean over the starts bounds what the
-best learned policy can reach (docs/benchmarks.md, Table 2: 28.45 on 40 starts, against the
-paper's best-policy cost 28.7).
+Run with ``loopfit bench mountaincar-optimum [--starts 40] [--horizon 70] [--switches 3]
+[--out DIR]``. For each of the first ``--starts`` test starts of ``mountaincar`` every bang-bang
+input sequence with up to ``--switches`` switches (u = +-4, switching times 0..horizon) is
+simulated in one batch; the fewest cycles to the goal without failing is the start's minimum
+over that family. Minimum-time control of this second-order system is bang-bang, so the mean
+over the starts bounds what the best learned policy can reach. The family's minimum is an upper
+bound on the true minimum (a policy outside it could be faster), and it only shrinks with more
+switches: on the first 40 starts two switches give 28.475 cycles and three 28.45
+(docs/benchmarks.md, Table 2, against the paper's best-policy cost 28.7).
+
+With ``--out`` the per-start minima are stored in ``DIR/results.json`` after every start, and
+a run with the same settings continues from the starts already there.
 """
 
 from __future__ import annotations
 
 import argparse
 import itertools
+import time
+from pathlib import Path
 
 import numpy as np
 
 
-def minimum_cycles(task, start: np.ndarray, horizon: int) -> int | None:
-    """Fewest cycles to the goal over bang-bang sequences with up to three switches."""
-    switches = np.array(list(itertools.combinations_with_replacement(range(horizon + 1), 3)))
+def minimum_cycles(task, start: np.ndarray, horizon: int, switches: int = 3) -> int | None:
+    """Fewest cycles to the goal over bang-bang sequences with up to ``switches`` switches
+    (None when none reaches it within ``horizon`` cycles)."""
+    times = np.array(
+        list(itertools.combinations_with_replacement(range(horizon + 1), switches))
+    ).reshape(-1, switches)
     u_max = float(np.abs(task.actions).max())
     best = None
     for first in (-1.0, 1.0):
-        x = np.repeat(start[None], len(switches), 0)
-        reached = np.full(len(switches), -1)
-        alive = np.ones(len(switches), bool)
+        x = np.repeat(start[None], len(times), 0)
+        reached = np.full(len(times), -1)
+        alive = np.ones(len(times), bool)
         for t in range(horizon):
-            sign = first * (-1.0) ** (switches <= t).sum(1)
+            sign = first * (-1.0) ** (times <= t).sum(1)
             x = task.plant.step(x, (sign * u_max)[:, None])
             goal = task.is_goal(x) & alive
             reached[goal] = t + 1
@@ -38,22 +48,49 @@ def minimum_cycles(task, start: np.ndarray, horizon: int) -> int | None:
     return best
 
 
+def summary(minima: list[int | None], horizon: int) -> str:
+    found = [m for m in minima if m is not None]
+    mean = f"{np.mean(found):.3f}" if found else "-"
+    return (
+        f"{len(found)} of {len(minima)} starts reach the goal within {horizon} cycles; "
+        f"mean minimum {mean} cycles"
+    )
+
+
 def main() -> None:
+    from loopfit.benchmarking import read_json, write_json
     from loopfit.tasks import make_task
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--starts", type=int, default=40)
-    parser.add_argument("--horizon", type=int, default=70)
+    parser.add_argument("--starts", type=int, default=40, help="the first N test starts")
+    parser.add_argument("--horizon", type=int, default=70, help="cycles searched per start")
+    parser.add_argument("--switches", type=int, default=3, help="at most this many switches")
+    parser.add_argument("--out", help="store and resume the per-start minima in DIR")
     args = parser.parse_args()
     task = make_task("mountaincar")
-    results = [
-        minimum_cycles(task, s, args.horizon) for s in task.test_start_states()[: args.starts]
-    ]
-    found = [r for r in results if r is not None]
-    print(
-        f"{len(found)} of {len(results)} starts reach the goal within {args.horizon} cycles; "
-        f"mean minimum {np.mean(found):.2f} cycles"
-    )
+    starts = task.test_start_states()
+    for name, value, low, high in (
+        ("--starts", args.starts, 1, len(starts)),
+        ("--horizon", args.horizon, 1, 10_000),
+        ("--switches", args.switches, 1, 4),
+    ):
+        if not low <= value <= high:
+            parser.error(f"{name} must be in {low}..{high}, got {value}")
+    settings = {"task": task.name, "horizon": args.horizon, "switches": args.switches}
+    path = Path(args.out) / "results.json" if args.out else None
+    stored = read_json(path) if path else None
+    minima: list[int | None] = []
+    if stored is not None:
+        if stored["settings"] != settings:
+            parser.error(f"{path} holds another search ({stored['settings']}); use another --out")
+        minima = stored["minima"][: args.starts]
+    started = time.perf_counter()
+    for k in range(len(minima), args.starts):
+        minima.append(minimum_cycles(task, starts[k], args.horizon, args.switches))
+        if path:
+            text = summary(minima, args.horizon)
+            write_json(path, {"settings": settings, "minima": minima, "summary": text})
+    print(summary(minima, args.horizon), f"({time.perf_counter() - started:.0f} s)")
 
 
 if __name__ == "__main__":

@@ -401,3 +401,41 @@ def test_dc_motor_rows_of_the_iteration_fqe_chose_and_of_the_best_on_the_tests()
     text = bench.table({"pi": pi, "rows": rows})
     assert "iteration chosen by FQE (90, 90), median of 2" in text
     assert "iteration best on the tests (60, 90)" in text
+
+
+def test_mountaincar_optimum_searches_switching_times_and_resumes(tmp_path, monkeypatch, capsys):
+    import json
+    import sys
+
+    import numpy as np
+
+    from loopfit.tasks import make_task
+
+    optimum = _load("mountaincar_optimum")
+    task = make_task("mountaincar")
+    near = np.array([0.69, 0.5])  # 1 cm below the goal at 0.5 m/s: one cycle of 0.05 s
+    assert optimum.minimum_cycles(task, near, horizon=5, switches=1) == 1
+    assert optimum.minimum_cycles(task, np.array([-0.5, 0.0]), horizon=3, switches=1) is None
+    fewer = optimum.minimum_cycles(task, task.test_start_states()[0], 40, switches=1)
+    more = optimum.minimum_cycles(task, task.test_start_states()[0], 40, switches=2)
+    assert more is not None and fewer is not None and more <= fewer  # a larger family
+
+    def run(*args):
+        argv = ["mountaincar_optimum.py", "--horizon", "30", "--switches", "1", *args]
+        monkeypatch.setattr(sys, "argv", argv)
+        optimum.main()
+        return json.loads((tmp_path / "results.json").read_text())
+
+    first = run("--starts", "2", "--out", str(tmp_path))
+    assert len(first["minima"]) == 2 and "of 2 starts" in first["summary"]
+    calls = []
+    monkeypatch.setattr(optimum, "minimum_cycles", lambda *a: calls.append(a) or 7)
+    resumed = run("--starts", "3", "--out", str(tmp_path))
+    assert len(calls) == 1 and resumed["minima"] == [*first["minima"], 7]  # the 2 kept
+    monkeypatch.setattr(sys, "argv", ["x", "--switches", "2", "--out", str(tmp_path)])
+    try:
+        optimum.main()
+    except SystemExit:
+        assert "holds another search" in capsys.readouterr().err
+    else:
+        raise AssertionError("a different search into the same --out must be refused")

@@ -133,7 +133,6 @@ PROTOCOLS: tuple[Protocol, ...] = (
         trials_option=None,
         workers=False,
         quick=False,
-        out=False,
     ),
     Protocol(
         "speed",
