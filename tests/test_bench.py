@@ -439,3 +439,35 @@ def test_mountaincar_optimum_searches_switching_times_and_resumes(tmp_path, monk
         assert "holds another search" in capsys.readouterr().err
     else:
         raise AssertionError("a different search into the same --out must be refused")
+
+
+def test_quadrotor_transients_pulses_keep_the_rate_limit_and_beat_a_given_pid():
+    import numpy as np
+
+    from loopfit.tasks import make_task
+
+    transients = _load("quadrotor_transients")
+    pwm, grid = transients.pulses(
+        np.array([200.0]), np.array([60.0]), np.array([20]), rate=10.0, cycles=200
+    )
+    (series,) = pwm
+    assert np.abs(np.diff(np.r_[121.0, series])).max() <= 10.0  # the increments' rate limit
+    assert series[8] == 200.0 and series[19] == 200.0 and series[20] == 190.0  # ramp, hold, brake
+    assert series[40] == 60.0 and series[-1] == 121.0  # the brake level, then back to hover
+    assert grid.tolist() == [[200.0, 20.0, 60.0]]
+
+    task = make_task("quadrotor-altitude")
+    pid = {"rise_time_s": 0.6, "overshoot_percent": 50.0, "input_total_variation": 500.0}
+    axes = (np.array([200.0, 236.0]), np.array([40.0, 70.0]), np.array([15, 25]))
+    found = transients.search_case(task, task.fixed_test_starts[0], pid, axes, rate=10.0)
+    assert found["pulses"] == 8
+    fastest = found["fastest_rise_below_pid_overshoot_and_tv"]
+    calmest = found["least_tv_below_pid_rise_and_overshoot"]
+    assert fastest["overshoot_percent"] < 50.0 and fastest["input_total_variation"] < 500.0
+    assert calmest["rise_time_s"] < 0.6 and calmest["overshoot_percent"] < 50.0
+    assert calmest["input_total_variation"] <= fastest["input_total_variation"]
+    assert fastest["rise_time_s"] <= calmest["rise_time_s"]
+    impossible = {"rise_time_s": 0.01, "overshoot_percent": 0.0, "input_total_variation": 1.0}
+    none = transients.search_case(task, task.fixed_test_starts[0], impossible, axes, rate=10.0)
+    assert none["fastest_rise_below_pid_overshoot_and_tv"] is None
+    assert none["least_tv_below_pid_rise_and_overshoot"] is None

@@ -120,6 +120,13 @@ PROTOCOLS: tuple[Protocol, ...] = (
         trials_option=None,
     ),
     Protocol(
+        "quadrotor-transients",
+        "seed 001 chapter 4 (the GA-tuned PID's step responses)",
+        "which step responses the pwm increments allow: pulses beside the PID's rise and TV",
+        trials_option=None,
+        workers=False,
+    ),
+    Protocol(
         "pid-tuning",
         "seed 001 sect. 4.3.2 (GA-tuned PID)",
         "the genetic algorithm tunes the PIDs of the cart-pole, quadrotor and DC motor",
