@@ -97,9 +97,7 @@ def search_case(task, start: np.ndarray, pid: dict, grid_axes: tuple, rate: floa
         m = response_metrics(
             t, z[k, : WINDOW_CYCLES + 1], 0.0, pwm[k, :WINDOW_CYCLES], input_before=HOVER_HOLD_PWM
         )
-        total_variation = float(
-            np.abs(np.diff(pwm[k])).sum() + abs(pwm[k, 0] - HOVER_HOLD_PWM)
-        )
+        total_variation = float(np.abs(np.diff(pwm[k])).sum() + abs(pwm[k, 0] - HOVER_HOLD_PWM))
         if np.isfinite(m.rise_time_s):
             found.append(
                 {
@@ -109,9 +107,9 @@ def search_case(task, start: np.ndarray, pid: dict, grid_axes: tuple, rate: floa
                     "pulse": {"P": grid[k, 0], "n1": int(grid[k, 1]), "D": grid[k, 2]},
                 }
             )
-    lower_overshoot = [f for f in found if f["overshoot_percent"] < pid["overshoot_percent"]]
-    fastest = [f for f in lower_overshoot if f["input_total_variation"] < pid["input_total_variation"]]
-    calmest = [f for f in lower_overshoot if f["rise_time_s"] < pid["rise_time_s"]]
+    calmer = [f for f in found if f["overshoot_percent"] < pid["overshoot_percent"]]
+    fastest = [f for f in calmer if f["input_total_variation"] < pid["input_total_variation"]]
+    calmest = [f for f in calmer if f["rise_time_s"] < pid["rise_time_s"]]
     return {
         "pulses": len(grid),
         "fastest_rise_below_pid_overshoot_and_tv": min(
@@ -149,8 +147,8 @@ def table(rows: list[dict]) -> str:
             f"{pid['overshoot_percent']:.1f} | {pid['input_total_variation']:.0f} | |"
         )
         for key, label in (
-            ("fastest_rise_below_pid_overshoot_and_tv", "fastest rise, overshoot and TV under the PID's"),
-            ("least_tv_below_pid_rise_and_overshoot", "least TV, rise and overshoot under the PID's"),
+            ("fastest_rise_below_pid_overshoot_and_tv", "fastest rise, overshoot and TV under"),
+            ("least_tv_below_pid_rise_and_overshoot", "least TV, rise and overshoot under"),
         ):
             f = row[key]
             if f is None:
