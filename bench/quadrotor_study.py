@@ -316,9 +316,15 @@ def beats_pid(row: dict, pid: dict) -> bool:
             a, b = ours[key], theirs[key]
             if key == "steady_state_error":
                 a, b = abs(a), abs(b)
-            if np.isfinite(b) and not (np.isfinite(a) and a < b):
+            if np.isfinite(b) and not (np.isfinite(a) and smaller(a, b)):
                 return False
     return True
+
+
+def smaller(a: float, b: float) -> bool:
+    """``a < b`` and not a tie: times are multiples of the 10 ms cycle up to rounding
+    (0.58 against 0.5800000000000001 is a tie)."""
+    return a < b and not np.isclose(a, b, rtol=1e-9, atol=1e-12)
 
 
 def table(rows: list[dict]) -> str:

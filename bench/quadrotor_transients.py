@@ -101,15 +101,18 @@ def search_case(task, start: np.ndarray, pid: dict, grid_axes: tuple, rate: floa
         if np.isfinite(m.rise_time_s):
             found.append(
                 {
-                    "rise_time_s": round(m.rise_time_s, 4),
+                    "rise_time_s": m.rise_time_s,
                     "overshoot_percent": m.overshoot_percent,
                     "input_total_variation": total_variation,
                     "pulse": {"P": grid[k, 0], "n1": int(grid[k, 1]), "D": grid[k, 2]},
                 }
             )
-    calmer = [f for f in found if f["overshoot_percent"] < pid["overshoot_percent"]]
-    fastest = [f for f in calmer if f["input_total_variation"] < pid["input_total_variation"]]
-    calmest = [f for f in calmer if f["rise_time_s"] < pid["rise_time_s"]]
+    def under(f: dict, key: str) -> bool:  # strictly, a tie to rounding is not under
+        return f[key] < pid[key] and not np.isclose(f[key], pid[key], rtol=1e-9, atol=1e-12)
+
+    calmer = [f for f in found if under(f, "overshoot_percent")]
+    fastest = [f for f in calmer if under(f, "input_total_variation")]
+    calmest = [f for f in calmer if under(f, "rise_time_s")]
     return {
         "pulses": len(grid),
         "fastest_rise_below_pid_overshoot_and_tv": min(

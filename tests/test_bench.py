@@ -227,6 +227,13 @@ def test_quadrotor_study_flies_the_three_cases_and_judges_against_the_pid():
     }
     assert study.beats_pid(better, pid) and not study.beats_pid(worse_tv, pid)
     assert not study.beats_pid(pid, pid)  # ties are not better
+    rounded = {**better, "cases": {**better["cases"]}}  # 0.58 against 0.5800000000000001
+    rounded["cases"][study.CASES[2]] = {
+        **better["cases"][study.CASES[2]],
+        "rise_time_s": round(cases[study.CASES[2]]["rise_time_s"], 2),
+    }
+    assert cases[study.CASES[2]]["rise_time_s"] != round(cases[study.CASES[2]]["rise_time_s"], 2)
+    assert not study.beats_pid(rounded, pid)
     text = study.table([pid, better, worse_tv])
     assert text.endswith("Better than the PID on all five figures: better")
     assert "| PID |  | below (z_err(0) = -1 m) | 0.45 |" in text
