@@ -107,6 +107,7 @@ def search_case(task, start: np.ndarray, pid: dict, grid_axes: tuple, rate: floa
                     "pulse": {"P": grid[k, 0], "n1": int(grid[k, 1]), "D": grid[k, 2]},
                 }
             )
+
     def under(f: dict, key: str) -> bool:  # strictly, a tie to rounding is not under
         return f[key] < pid[key] and not np.isclose(f[key], pid[key], rtol=1e-9, atol=1e-12)
 
