@@ -1,6 +1,6 @@
 """Which step responses the quadrotor's pwm increments allow, beside the GA-tuned PID's.
 
-Run with ``loopfit bench quadrotor-transients [--out DIR]`` (some minutes; ``--quick`` for a
+Run with ``loopfit bench quadrotor-transients [--out DIR]`` (about 30 s; ``--quick`` for a
 coarse grid). Issue 6 asks for a learned controller better than the PID on all five figures of
 seed 001's two step cases (z_err(0) = -1 and +1 m at rest, held by the hover pwm 121). The
 learners that come closest (docs/benchmarks.md, the quadrotor study) choose pwm increments of
