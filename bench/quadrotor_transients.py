@@ -151,8 +151,14 @@ def table(rows: list[dict]) -> str:
             f"{pid['overshoot_percent']:.1f} | {pid['input_total_variation']:.0f} | |"
         )
         for key, label in (
-            ("fastest_rise_below_pid_overshoot_and_tv", "fastest rise, overshoot and TV under"),
-            ("least_tv_below_pid_rise_and_overshoot", "least TV, rise and overshoot under"),
+            (
+                "fastest_rise_below_pid_overshoot_and_tv",
+                "pulse with the fastest rise (overshoot, TV under the PID's)",
+            ),
+            (
+                "least_tv_below_pid_rise_and_overshoot",
+                "pulse with the least TV (rise, overshoot under the PID's)",
+            ),
         ):
             f = row[key]
             if f is None:
