@@ -57,6 +57,35 @@ def summary(minima: list[int | None], horizon: int) -> str:
     )
 
 
+PAPER_BEST_POLICY_COST = 28.7
+"""NFQ 2005 Table 2: the best policy's cost, mean cycles to the goal over its 1000 test starts,
+averaged over 20 trials (SPECS.md sect. 3.1)."""
+
+
+def table(results: dict) -> str:
+    """The stored search (``--out``'s results.json) beside the paper's best-policy cost."""
+    minima = results["minima"]
+    found = np.array([m for m in minima if m is not None], dtype=np.float64)
+    settings = results["settings"]
+    if len(found) > 1:
+        sem = found.std(ddof=1) / np.sqrt(len(found))
+        figures = (
+            f"{found.mean():.2f} ({sem:.2f}) | {np.median(found):.0f} "
+            f"| {found.min():.0f}-{found.max():.0f}"
+        )
+    else:
+        figures = " | ".join(f"{v:.0f}" if len(found) else "-" for v in (found.sum(),) * 3)
+    return "\n".join(
+        [
+            "| test starts | switches | reach the goal | minimum cycles: mean (standard error) "
+            "| median | min-max | NFQ 2005 best policy |",
+            "|---|---|---|---|---|---|---|",
+            f"| first {len(minima)} | up to {settings['switches']} | {len(found)} "
+            f"| {figures} | {PAPER_BEST_POLICY_COST} |",
+        ]
+    )
+
+
 def main() -> None:
     from loopfit.benchmarking import read_json, write_json
     from loopfit.tasks import make_task

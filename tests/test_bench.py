@@ -435,6 +435,7 @@ def test_mountaincar_optimum_searches_switching_times_and_resumes(tmp_path, monk
 
     first = run("--starts", "2", "--out", str(tmp_path))
     assert len(first["minima"]) == 2 and "of 2 starts" in first["summary"]
+    assert "| first 2 | up to 1 | " in optimum.table(first) and "| 28.7 |" in optimum.table(first)
     calls = []
     monkeypatch.setattr(optimum, "minimum_cycles", lambda *a: calls.append(a) or 7)
     resumed = run("--starts", "3", "--out", str(tmp_path))
