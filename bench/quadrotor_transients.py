@@ -36,6 +36,9 @@ from loopfit.benchmarking import write_results
 
 HOVER_HOLD_PWM = 121.0
 """The pwm that holds each case's start state and ends every pulse (the study's hover pwm)."""
+BRAKE_CYCLES = 130
+"""How long each pulse aims at its second level D: longer than any brake of the grid needs
+(the PID's pwm stays below hover for about 100 cycles from below)."""
 WINDOW_CYCLES = 300
 """Rise and overshoot are read from the first 3 s (the PID rises within 0.6 s)."""
 
@@ -44,12 +47,13 @@ def pulses(
     levels_up: np.ndarray, levels_down: np.ndarray, holds: np.ndarray, rate: float, cycles: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """Every pulse of the grid as pwm series (K, cycles) and its parameters (K, 3): level P,
-    cycles n1 until the second level, level D. D is held for as long as the ramp back allows
-    a full brake (``cycles`` in all)."""
+    the cycle n1 (from ``holds``) at which the pwm turns to level D, and D. D is aimed at for
+    :data:`BRAKE_CYCLES`, then the pwm returns to the hover pwm; every change is at most
+    ``rate`` per cycle."""
     grid = np.array(
         [(p, n1, d) for p in levels_up for n1 in holds for d in levels_down], dtype=np.float64
     )
-    brake_cycles = 130  # long enough for every brake of the grid to act; the hold then ends
+    brake_cycles = BRAKE_CYCLES
     targets = np.full((len(grid), cycles), HOVER_HOLD_PWM)
     k = np.arange(cycles)
     first = k[None, :] < grid[:, 1:2]
