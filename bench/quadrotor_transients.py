@@ -9,8 +9,8 @@ input's total variation. This search asks whether any input within that rate lim
 PID on both together, and on the overshoot.
 
 The family searched: two-level pulses through the rate limit. From the hover pwm the pwm
-ramps at 10 per cycle to a level P and holds it for n1 cycles (counted from the start), ramps
-to a level D and holds it for n2 cycles, then ramps back to the hover pwm and holds it. (From
+ramps at 10 per cycle to a level P and holds it until cycle n1 (counted from the start), ramps
+to a level D and holds it for 130 cycles, then ramps back to the hover pwm and holds it. (From
 below P accelerates and D brakes; from above the other way round.) Every pulse of the grid is
 flown on ``quadrotor-altitude`` in one batch; rise time (10-90 %) and overshoot come from
 :func:`loopfit.metrics.response_metrics` on the first 3 s, the total variation over the
