@@ -174,3 +174,26 @@ def test_average_one_is_nfq_2005_and_bad_values_are_refused():
     assert learner.averaged_nets() == [learner.net] and list(learner.networks()) == ["q"]
     with pytest.raises(ValueError, match="average must be an integer >= 1, got 0"):
         NFQConfig(average=0)
+
+
+def test_advantage_learning_raises_the_targets_of_non_greedy_actions(nfq, monkeypatch):
+    """Q(s, .) = (0.7, 0.2) everywhere: the greedy action (index 1) keeps its target, the other
+    gains alpha * (0.7 - 0.2); the first iteration (an untrained Q) is plain NFQ."""
+    monkeypatch.setattr(nfq, "q_values", lambda obs: np.tile([0.7, 0.2], (len(obs), 1)))
+    plain = nfq.targets(_four_transitions())
+    nfq.config = NFQConfig(hint_to_goal_repeat=0, advantage=0.5)
+    np.testing.assert_allclose(nfq.targets(_four_transitions()), plain)  # iteration 0
+    nfq.iterations = 1
+    greedy = _four_transitions()  # every action index is 1
+    np.testing.assert_allclose(nfq.targets(greedy), plain)
+    other = dataclasses.replace(greedy, action_index=np.zeros(4, np.int64))
+    np.testing.assert_allclose(nfq.targets(other), plain + 0.5 * (0.7 - 0.2))
+    unknown = dataclasses.replace(greedy, action_index=np.full(4, -1))
+    with pytest.raises(ValueError, match="action set"):
+        nfq.targets(unknown)
+
+
+@pytest.mark.parametrize("alpha", [-0.1, 1.0, 2.0])
+def test_advantage_outside_zero_to_one_is_refused(alpha):
+    with pytest.raises(ValueError, match=r"advantage must be in \[0, 1\)"):
+        NFQConfig(advantage=alpha)

@@ -76,6 +76,15 @@ class NFQConfig:
         one alone, against the variance of fits from fresh weights (with ``reinitialise`` the
         greedy policy otherwise changes with every fit's noise). 1 (the default): NFQ 2005.
         Until ``average`` fits exist, the first fit stands in for the missing ones.
+    advantage
+        Advantage learning (Baird 1999; Bellemare, Ostrovski, Guez, Thomas & Munos 2016,
+        "Increasing the action gap"), written for costs: every target gains
+        ``advantage * (Q(s, a) - min_b Q(s, b))`` under the current Q (the one the successor
+        values come from), so actions that are not greedy at s cost more and the gap between
+        the greedy action and the others widens, where a fit's error would otherwise blur
+        which is best. The greedy policy of the optimal Q is unchanged. 0 (the default) is
+        plain NFQ; 0 <= advantage < 1. The first iteration, whose Q is the untrained
+        network's, is plain NFQ. Needs every transition's action in the action set.
     """
 
     hidden: tuple[int, ...] = (5, 5)
@@ -91,6 +100,7 @@ class NFQConfig:
     q_form: str = "state_action"
     double_q: bool = False
     average: int = 1
+    advantage: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
@@ -118,6 +128,8 @@ class NFQConfig:
             raise ValueError(f"hint_to_goal_repeat must be >= 0, got {self.hint_to_goal_repeat}")
         if not isinstance(self.average, int) or self.average < 1:
             raise ValueError(f"average must be an integer >= 1, got {self.average!r}")
+        if not 0.0 <= float(self.advantage) < 1.0:
+            raise ValueError(f"advantage must be in [0, 1), got {self.advantage!r}")
 
 
 @dataclass(frozen=True)
@@ -181,7 +193,22 @@ class NFQ(BatchLearner):
         """Q targets (N,) of every transition under the current network (see module doc)."""
         value = self.successor_values(self.task.observation(transitions.next_state))
         self.collapsed_share = collapsed_share(transitions, value)
-        return bootstrapped_targets(self.task, transitions, value)
+        targets = bootstrapped_targets(self.task, transitions, value)
+        if self.config.advantage and self.iterations > 0:
+            targets = targets + self.config.advantage * self.action_gaps(transitions)
+        return targets
+
+    def action_gaps(self, transitions: Transitions) -> np.ndarray:
+        """Q(s, a) - min_b Q(s, b) (N,) of every transition's action under the current Q:
+        0 for the greedy action, positive for the others (:attr:`NFQConfig.advantage`)."""
+        index = transitions.action_index
+        if np.any(index < 0):
+            raise ValueError(
+                "advantage learning needs every transition's action in the task's action set "
+                "(action_index -1 found)"
+            )
+        q = self.q_values(self.task.observation(transitions.state))
+        return q[np.arange(len(q)), index] - q.min(axis=1)
 
     def successor_values(self, next_obs: np.ndarray) -> np.ndarray:
         """V(s') (N,) for the targets: min_b Q(s', b), or the double-Q value."""
