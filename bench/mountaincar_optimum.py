@@ -10,8 +10,9 @@ bound on the true minimum (a policy outside it could be faster), and it only shr
 switches: on the first 40 starts two switches give 28.475 cycles and three 28.45
 (docs/benchmarks.md, Table 2, against the paper's best-policy cost 28.7).
 
-With ``--out`` the per-start minima are stored in ``DIR/results.json`` after every start, and
-a run with the same settings continues from the starts already there.
+With ``--out`` the per-start minima are stored in ``DIR/results.json`` after every start (with
+the wall time of all passes together), and a run with the same settings continues from the
+starts already there.
 """
 
 from __future__ import annotations
@@ -88,6 +89,7 @@ def table(results: dict) -> str:
 
 def main() -> None:
     from loopfit.benchmarking import read_json, write_json
+    from loopfit.experiment.run import environment_info
     from loopfit.tasks import make_task
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -109,16 +111,33 @@ def main() -> None:
     path = Path(args.out) / "results.json" if args.out else None
     stored = read_json(path) if path else None
     minima: list[int | None] = []
+    earlier_s = 0.0
     if stored is not None:
         if stored["settings"] != settings:
             parser.error(f"{path} holds another search ({stored['settings']}); use another --out")
         minima = stored["minima"][: args.starts]
+        earlier_s = stored.get("wall_s", 0.0)
     started = time.perf_counter()
+
+    def save() -> None:
+        if path:
+            write_json(
+                path,
+                {
+                    "benchmark": "mountaincar-optimum",
+                    "date": time.strftime("%Y-%m-%d"),
+                    "settings": settings,
+                    "environment": environment_info(),
+                    "wall_s": earlier_s + time.perf_counter() - started,
+                    "minima": minima,
+                    "summary": summary(minima, args.horizon),
+                },
+            )
+
     for k in range(len(minima), args.starts):
         minima.append(minimum_cycles(task, starts[k], args.horizon, args.switches))
-        if path:
-            text = summary(minima, args.horizon)
-            write_json(path, {"settings": settings, "minima": minima, "summary": text})
+        save()
+    save()
     print(summary(minima, args.horizon), f"({time.perf_counter() - started:.0f} s)")
 
 
