@@ -11,7 +11,9 @@ and fits the Q network to it by full-batch Rprop (seed 002 sect. 3.2, fig. 2). F
 Truncation at the time limit is not terminal: the target bootstraps through it. Options: the
 hint-to-goal heuristic (patterns (s+, a) with target 0 for hint states in S+, repeated), the Qmin
 heuristic (subtract the smallest target), keeping or re-initialising the weights between
-iterations, clipping targets to the output range.
+iterations, clipping targets to the output range, and the later variants of
+:class:`NFQConfig` (one output per action, Adam, double-Q, averaged fitted Q, advantage
+learning).
 """
 
 from __future__ import annotations
