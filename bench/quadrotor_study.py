@@ -307,7 +307,10 @@ def _number(value: float, failed: bool) -> str:
 
 def beats_pid(row: dict, pid: dict) -> bool:
     """Better than the PID on all five figures (smaller rise, settling, overshoot, abs(SSE),
-    TV) in both step cases and no worse abs(SSE) and TV at the set-point; no failures."""
+    TV) in both step cases and no worse abs(SSE) and TV at the set-point; no failures. A
+    figure equal to the PID's up to rounding is a tie (:func:`loopfit.metrics.smaller`)."""
+    from loopfit.metrics import smaller
+
     for case in CASES:
         ours, theirs = row["cases"][case], pid["cases"][case]
         if ours["failed"]:
@@ -319,12 +322,6 @@ def beats_pid(row: dict, pid: dict) -> bool:
             if np.isfinite(b) and not (np.isfinite(a) and smaller(a, b)):
                 return False
     return True
-
-
-def smaller(a: float, b: float) -> bool:
-    """``a < b`` and not a tie: times are multiples of the 10 ms cycle up to rounding
-    (0.58 against 0.5800000000000001 is a tie)."""
-    return a < b and not np.isclose(a, b, rtol=1e-9, atol=1e-12)
 
 
 def table(rows: list[dict]) -> str:

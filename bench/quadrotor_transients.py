@@ -53,11 +53,10 @@ def pulses(
     grid = np.array(
         [(p, n1, d) for p in levels_up for n1 in holds for d in levels_down], dtype=np.float64
     )
-    brake_cycles = BRAKE_CYCLES
     targets = np.full((len(grid), cycles), HOVER_HOLD_PWM)
     k = np.arange(cycles)
     first = k[None, :] < grid[:, 1:2]
-    second = ~first & (k[None, :] < grid[:, 1:2] + brake_cycles)
+    second = ~first & (k[None, :] < grid[:, 1:2] + BRAKE_CYCLES)
     targets = np.where(first, grid[:, 0:1], np.where(second, grid[:, 2:3], targets))
     pwm = np.empty_like(targets)
     held = np.full(len(grid), HOVER_HOLD_PWM)
@@ -91,7 +90,7 @@ def pid_figures(task) -> list[dict]:
 
 def search_case(task, start: np.ndarray, pid: dict, grid_axes: tuple, rate: float) -> dict:
     """The two extreme pulses of one case (see the module docstring)."""
-    from loopfit.metrics import response_metrics
+    from loopfit.metrics import response_metrics, smaller
 
     pwm, grid = pulses(*grid_axes, rate=rate, cycles=task.test_cycles)
     z = fly(task, start, pwm)
@@ -112,8 +111,8 @@ def search_case(task, start: np.ndarray, pid: dict, grid_axes: tuple, rate: floa
                 }
             )
 
-    def under(f: dict, key: str) -> bool:  # strictly, a tie to rounding is not under
-        return f[key] < pid[key] and not np.isclose(f[key], pid[key], rtol=1e-9, atol=1e-12)
+    def under(f: dict, key: str) -> bool:  # a tie to rounding is not under
+        return smaller(f[key], pid[key])
 
     calmer = [f for f in found if under(f, "overshoot_percent")]
     fastest = [f for f in calmer if under(f, "input_total_variation")]

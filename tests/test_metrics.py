@@ -82,3 +82,12 @@ def test_trajectory_metrics_of_real_runs():
         task, ConstantController(0.0), task.test_start_states(1), 10, record_trajectories=True
     )
     assert trajectory_metrics(task, const.trajectories, "theta")[0].control_effort == 0.0
+
+
+def test_smaller_treats_figures_equal_up_to_rounding_as_ties():
+    from loopfit.metrics import smaller
+
+    assert smaller(0.57, 0.58) and not smaller(0.58, 0.57)
+    assert not smaller(0.3, 3 * 0.1)  # 0.3 against 0.30000000000000004: a tie
+    assert 0.3 < 3 * 0.1  # which a plain comparison calls smaller
+    assert not smaller(1.0, 1.0) and smaller(0.0, 1e-9)

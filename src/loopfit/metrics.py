@@ -156,6 +156,12 @@ def response_metrics(
     )
 
 
+def smaller(a: float, b: float) -> bool:
+    """``a < b`` and not a tie: figures equal up to floating-point rounding are ties (a rise
+    time of 0.58 s is not better than one of 0.5800000000000001 s, both 58 cycles of 10 ms)."""
+    return bool(a < b and not np.isclose(a, b, rtol=1e-9, atol=1e-12))
+
+
 def applied_inputs(
     task: Task, trajectories: Trajectories, input_variable: str | None = None
 ) -> np.ndarray:
