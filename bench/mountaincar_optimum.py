@@ -134,10 +134,12 @@ def main() -> None:
                 },
             )
 
-    for k in range(len(minima), args.starts):
+    stored_count = len(minima)
+    for k in range(stored_count, args.starts):
         minima.append(minimum_cycles(task, starts[k], args.horizon, args.switches))
         save()
-    save()
+    if len(minima) == stored_count:  # nothing new: the stored record gets this run's metadata
+        save()
     print(summary(minima, args.horizon), f"({time.perf_counter() - started:.0f} s)")
 
 

@@ -90,7 +90,7 @@ def pid_figures(task) -> list[dict]:
 
 def search_case(task, start: np.ndarray, pid: dict, grid_axes: tuple, rate: float) -> dict:
     """The two extreme pulses of one case (see the module docstring)."""
-    from loopfit.metrics import response_metrics, smaller
+    from loopfit.metrics import response_metrics, smaller, total_variation
 
     pwm, grid = pulses(*grid_axes, rate=rate, cycles=task.test_cycles)
     z = fly(task, start, pwm)
@@ -100,13 +100,13 @@ def search_case(task, start: np.ndarray, pid: dict, grid_axes: tuple, rate: floa
         m = response_metrics(
             t, z[k, : WINDOW_CYCLES + 1], 0.0, pwm[k, :WINDOW_CYCLES], input_before=HOVER_HOLD_PWM
         )
-        total_variation = float(np.abs(np.diff(pwm[k])).sum() + abs(pwm[k, 0] - HOVER_HOLD_PWM))
+        whole_input = total_variation(pwm[k], input_before=HOVER_HOLD_PWM)  # all 5 s
         if np.isfinite(m.rise_time_s):
             found.append(
                 {
                     "rise_time_s": m.rise_time_s,
                     "overshoot_percent": m.overshoot_percent,
-                    "input_total_variation": total_variation,
+                    "input_total_variation": whole_input,
                     "pulse": {"P": grid[k, 0], "n1": int(grid[k, 1]), "D": grid[k, 2]},
                 }
             )

@@ -129,9 +129,7 @@ def response_metrics(
     dt = float(t[1] - t[0])
     steady = float(target - np.mean(y[-steady_state_window:]))
     effort = float(np.sum(u**2) * dt)
-    variation = float(np.sum(np.abs(np.diff(u, axis=0))))
-    if input_before is not None:
-        variation += float(np.sum(np.abs(u[0] - np.asarray(input_before, dtype=np.float64))))
+    variation = total_variation(u, input_before)
     step = target - y[0]
     if abs(step) < 1e-12:
         return ResponseMetrics(np.nan, np.nan, np.nan, steady, effort, variation)
@@ -154,6 +152,16 @@ def response_metrics(
         control_effort=effort,
         input_total_variation=variation,
     )
+
+
+def total_variation(u: np.ndarray, input_before: float | np.ndarray | None = None) -> float:
+    """sum abs(u_k - u_(k-1)) over the cycles of ``u`` (T,) or (T, m); with ``input_before``
+    the change from it to u_0 counts too (see :func:`response_metrics`)."""
+    u = np.asarray(u, dtype=np.float64).reshape(len(u), -1)
+    variation = float(np.sum(np.abs(np.diff(u, axis=0))))
+    if input_before is not None:
+        variation += float(np.sum(np.abs(u[0] - np.asarray(input_before, dtype=np.float64))))
+    return variation
 
 
 def smaller(a: float, b: float) -> bool:
