@@ -57,6 +57,19 @@ def test_save_and_load_round_trip(tmp_path):
     assert back.spec == net.spec
 
 
+def test_assign_takes_parameters_and_scaling_of_the_same_spec_only():
+    net = MLP(MLPSpec(5, (5, 5)), torch.Generator().manual_seed(3))
+    other = MLP(MLPSpec(5, (5, 5)), torch.Generator().manual_seed(4))
+    other.set_input_scaling(np.arange(5.0), np.arange(1.0, 6.0))
+    net.assign(other)
+    x = np.random.default_rng(0).normal(size=(7, 5))
+    np.testing.assert_array_equal(net.predict(x), other.predict(x))
+    other.reset_parameters(torch.Generator().manual_seed(5))  # a copy, not a view
+    assert not np.array_equal(net.predict(x), other.predict(x))
+    with pytest.raises(ValueError, match="cannot assign a network of"):
+        net.assign(MLP(MLPSpec(5, (4,))))
+
+
 def test_fitting_rejects_bad_patterns():
     net = MLP(MLPSpec(2, (3,)))
     fitter = RpropFitter(RpropConfig(epochs=2))

@@ -237,6 +237,32 @@ def test_an_ensemble_of_one_is_nfq_2005_and_bad_ensembles_are_refused():
         NFQConfig(ensemble=2, average=3)
 
 
+def test_restarts_keep_the_fit_with_the_least_error_and_need_fresh_weights():
+    task = make_task("cartpole-regulator")
+    s = np.random.default_rng(3).uniform(-0.2, 0.2, (4, 4))
+    cost = np.array([0.01, 0.01, 0.02, 0.01])
+    data = four_kinds(s, s + 0.1, np.full((4, 1), 10.0), np.ones(4, np.int64), cost)
+    config = NFQConfig(hint_to_goal_repeat=0, reinitialise=True, rprop={"epochs": 20})
+    by_hand = NFQ(task, config, seed=0)
+    patterns = by_hand.pattern_set(data)
+    fits = []
+    for _ in range(3):  # the same draws of initial weights as three restarts
+        mse = by_hand._fit(by_hand.net, patterns)
+        fits.append((mse, by_hand.net.copy()))
+    assert len({mse for mse, _ in fits}) == 3  # the restarts end in different fits
+    least_mse, least = min(fits, key=lambda fit: fit[0])
+
+    restarted = NFQ(task, dataclasses.replace(config, restarts=3), seed=0)
+    assert restarted.iterate(data, 1) == least_mse
+    assert torch.equal(restarted.net.theta, least.theta)
+    assert torch.equal(restarted.net.input_mean, least.input_mean)
+
+    with pytest.raises(ValueError, match="restarts must be an integer >= 1, got 0"):
+        NFQConfig(restarts=0, reinitialise=True)
+    with pytest.raises(ValueError, match=r"restarts \(3\) needs reinitialise: true"):
+        NFQConfig(restarts=3)
+
+
 def test_advantage_learning_raises_the_targets_of_non_greedy_actions(nfq, monkeypatch):
     """Q(s, .) = (0.7, 0.2) everywhere: the greedy action (index 1) keeps its target, the other
     gains alpha * (0.7 - 0.2); the first iteration (an untrained Q) is plain NFQ."""

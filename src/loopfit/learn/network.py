@@ -186,6 +186,14 @@ class MLP:
         net.input_std = tensors["input_std"].clone()
         return net
 
+    def assign(self, other: MLP) -> None:
+        """Take ``other``'s parameters and input scaling (same spec), in place."""
+        if other.spec != self.spec:
+            raise ValueError(f"cannot assign a network of {other.spec} to one of {self.spec}")
+        self.theta.copy_(other.theta)
+        self.input_mean = other.input_mean.clone()
+        self.input_std = other.input_std.clone()
+
     def copy(self) -> MLP:
         clone = MLP.__new__(MLP)
         clone.spec = self.spec

@@ -97,6 +97,15 @@ class NFQConfig:
         which is best. The greedy policy of the optimal Q is unchanged. 0 (the default) is
         plain NFQ; 0 <= advantage < 1. The first iteration, whose Q is the untrained
         network's, is plain NFQ. Needs every transition's action in the action set.
+    restarts
+        Fit every network ``restarts`` times, each from its own fresh initial weights, and
+        keep the fit with the least final MSE on the pattern set: the standard guard of
+        neural-network training against a poor local minimum of the fit, chosen by the
+        fit's own error, never by a test.
+        Needs ``reinitialise`` (from kept weights every restart would be the same fit). It
+        costs ``restarts`` fits per network and iteration. On Table 2 it made the successful
+        trials faster and left more trials without a success (docs/benchmarks.md). 1 (the
+        default): NFQ 2005.
     """
 
     hidden: tuple[int, ...] = (5, 5)
@@ -114,6 +123,7 @@ class NFQConfig:
     average: int = 1
     advantage: float = 0.0
     ensemble: int = 1
+    restarts: int = 1
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
@@ -143,6 +153,13 @@ class NFQConfig:
             raise ValueError(f"average must be an integer >= 1, got {self.average!r}")
         if not isinstance(self.ensemble, int) or self.ensemble < 1:
             raise ValueError(f"ensemble must be an integer >= 1, got {self.ensemble!r}")
+        if not isinstance(self.restarts, int) or self.restarts < 1:
+            raise ValueError(f"restarts must be an integer >= 1, got {self.restarts!r}")
+        if self.restarts > 1 and not self.reinitialise:
+            raise ValueError(
+                f"restarts ({self.restarts}) needs reinitialise: true; from kept weights "
+                "every restart would repeat the same fit"
+            )
         if self.ensemble > 1 and self.average > 1:
             raise ValueError(
                 f"ensemble ({self.ensemble}) and average ({self.average}) cannot be combined: "
@@ -290,15 +307,26 @@ class NFQ(BatchLearner):
         return mse
 
     def _fit(self, net: MLP, patterns: PatternSet) -> float:
-        """Fit one network to the pattern set (from fresh weights with ``reinitialise``)."""
-        if self.config.reinitialise:
-            net.reset_parameters(self.generator)
-        net.set_input_scaling(
-            patterns.inputs.mean(0),
-            patterns.inputs.std(0),
-            keep_function=not self.config.reinitialise,
-        )
-        return self.fitter.fit(net, patterns.inputs, patterns.targets).final_mse
+        """Fit one network to the pattern set (from fresh weights with ``reinitialise``): the
+        least-MSE of :attr:`NFQConfig.restarts` fits; returns its final MSE."""
+        best: MLP | None = None
+        best_mse = float("inf")
+        for _ in range(self.config.restarts):
+            if self.config.reinitialise:
+                net.reset_parameters(self.generator)
+            net.set_input_scaling(
+                patterns.inputs.mean(0),
+                patterns.inputs.std(0),
+                keep_function=not self.config.reinitialise,
+            )
+            mse = self.fitter.fit(net, patterns.inputs, patterns.targets).final_mse
+            if self.config.restarts == 1:
+                return mse
+            if best is None or mse < best_mse:
+                best, best_mse = net.copy(), mse
+        assert best is not None
+        net.assign(best)
+        return best_mse
 
     def controller(self) -> GreedyQController:
         """The greedy policy of the current network(s) (a snapshot: later learning leaves it)."""
