@@ -385,3 +385,28 @@ def test_an_averaged_or_ensemble_q_run_stores_every_network_and_reloads_its_poli
     assert len(controller.nets) == 2
     assert not np.array_equal(controller.nets[0].theta, controller.nets[1].theta)
     assert controller.act(np.zeros((2, 4))).shape == (2, 1)
+
+
+def test_greedy_training_episodes_take_the_learners_collecting_controller(tmp_path, monkeypatch):
+    from loopfit.learn import NFQ
+
+    calls = []
+    original = NFQ.collecting_controller
+
+    def recording(self, rng):
+        calls.append(rng)
+        return original(self, rng)
+
+    monkeypatch.setattr(NFQ, "collecting_controller", recording)
+    config = LearnConfig(
+        task="cartpole-regulator",
+        episodes=3,
+        seed=3,
+        nfq=NFQConfig(
+            rprop=RpropConfig(epochs=20), reinitialise=True, ensemble=2, member_exploration=True
+        ),
+    )
+    learn(config, tmp_path / "run")
+    assert len(calls) == 3 and all(isinstance(r, np.random.Generator) for r in calls)
+    controller = RunDirectory(tmp_path / "run").load_controller("latest")
+    assert len(controller.nets) == 2  # the stored policy is the ensemble's mean

@@ -263,6 +263,33 @@ def test_restarts_keep_the_fit_with_the_least_error_and_need_fresh_weights():
         NFQConfig(restarts=3)
 
 
+def test_member_exploration_follows_one_drawn_member_and_tests_the_mean():
+    task = make_task("cartpole-regulator")
+    data = _four_transitions()
+    config = NFQConfig(hint_to_goal_repeat=0, ensemble=3, reinitialise=True)
+    learner = NFQ(task, dataclasses.replace(config, member_exploration=True), seed=0)
+    learner.iterate(data, 1)
+    obs = np.random.default_rng(1).uniform(-0.5, 0.5, (6, 4))
+    each = [learner.q_values(obs, [n]) for n in learner.averaged_nets()]
+    drawn = []
+    for seed in range(30):
+        q = learner.collecting_controller(np.random.default_rng(seed)).q_values(obs)
+        matches = [k for k, qk in enumerate(each) if np.allclose(q, qk, rtol=1e-5)]
+        assert len(matches) == 1  # one member's Q, not the mean
+        drawn.append(matches[0])
+    assert set(drawn) == {0, 1, 2}
+    epsilon = learner.exploring_controller(0.2, np.random.default_rng(0))
+    assert len(epsilon.greedy.nets) == 1  # epsilon-greedy around a drawn member
+    np.testing.assert_allclose(learner.controller().q_values(obs), np.mean(each, 0), rtol=1e-5)
+
+    plain = NFQ(task, config, seed=0)
+    plain.iterate(data, 1)
+    mean = plain.collecting_controller(np.random.default_rng(0)).q_values(obs)
+    np.testing.assert_allclose(mean, np.mean(each, 0), rtol=1e-5)  # the same fits, their mean
+    with pytest.raises(ValueError, match="member_exploration needs several networks"):
+        NFQConfig(member_exploration=True)
+
+
 def test_advantage_learning_raises_the_targets_of_non_greedy_actions(nfq, monkeypatch):
     """Q(s, .) = (0.7, 0.2) everywhere: the greedy action (index 1) keeps its target, the other
     gains alpha * (0.7 - 0.2); the first iteration (an untrained Q) is plain NFQ."""

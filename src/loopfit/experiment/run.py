@@ -357,7 +357,8 @@ def _collect_round(
     episodes run together draws its exploration and noise from its first episode's (with one
     episode per round this is NFQ 2005's protocol, reproduced exactly). An episode before
     ``prior_episodes`` runs the prior controller; of the others, the first
-    ``greedy_per_round`` of the round run greedily and the rest with exploration ``epsilon``;
+    ``greedy_per_round`` of the round run greedily (the learner's ``collecting_controller``)
+    and the rest with exploration ``epsilon``;
     an online learner runs every episode with its exploring controller and learns from every
     cycle of it (prior episodes included). Episodes with the same controller run batched in
     one closed loop.
@@ -384,7 +385,7 @@ def _collect_round(
         if kind == "prior":
             controller: Controller = prior  # type: ignore[assignment]
         elif kind == "greedy":
-            controller = learner.controller()
+            controller = learner.collecting_controller(rng)
         else:
             controller = learner.exploring_controller(config.epsilon, rng)
         on_step = learner.observe if learner.online else None  # type: ignore[attr-defined]

@@ -59,6 +59,12 @@ class BatchLearner(ABC):
         noise on the policy output as a fraction of the input range for NFQCA. 0 is greedy.
         """
 
+    def collecting_controller(self, rng: np.random.Generator) -> Controller:
+        """The policy of a greedy training episode: :meth:`controller` unless the learner
+        explores otherwise (NFQ's ``member_exploration`` follows one ensemble member, drawn
+        with ``rng``)."""
+        return self.controller()
+
     @abstractmethod
     def networks(self) -> dict[str, Model]:
         """The learner's models by name, the main one first (what a run directory stores):

@@ -106,6 +106,15 @@ class NFQConfig:
         costs ``restarts`` fits per network and iteration. On Table 2 it made the successful
         trials faster and left more trials without a success (docs/benchmarks.md). 1 (the
         default): NFQ 2005.
+    member_exploration
+        Explore with randomised value functions (Osband, Blundell, Pritzel & Van Roy 2016,
+        "Deep exploration via bootstrapped DQN"; Osband, Van Roy & Wen 2016): every training
+        episode follows the greedy policy of one of the networks whose mean is the policy's Q
+        (an ``ensemble``'s members or the ``average``'d fits), drawn at random per episode,
+        instead of the mean's. The members differ where the data does not pin Q down, so each
+        one's policy tries out a different guess there for a whole episode, which a random
+        action now and then does not. The tested and stored policy stays the mean. Needs
+        ``ensemble`` or ``average`` above 1.
     """
 
     hidden: tuple[int, ...] = (5, 5)
@@ -124,6 +133,7 @@ class NFQConfig:
     advantage: float = 0.0
     ensemble: int = 1
     restarts: int = 1
+    member_exploration: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
@@ -159,6 +169,11 @@ class NFQConfig:
             raise ValueError(
                 f"restarts ({self.restarts}) needs reinitialise: true; from kept weights "
                 "every restart would repeat the same fit"
+            )
+        if self.member_exploration and self.ensemble == 1 and self.average == 1:
+            raise ValueError(
+                "member_exploration needs several networks to draw from: set ensemble or "
+                "average above 1"
             )
         if self.ensemble > 1 and self.average > 1:
             raise ValueError(
@@ -332,11 +347,19 @@ class NFQ(BatchLearner):
         """The greedy policy of the current network(s) (a snapshot: later learning leaves it)."""
         return GreedyQController([n.copy() for n in self.averaged_nets()], self.task.actions)
 
+    def collecting_controller(self, rng: np.random.Generator) -> GreedyQController:
+        """The greedy policy, or with :attr:`NFQConfig.member_exploration` the greedy policy
+        of one network of :meth:`averaged_nets`, drawn with ``rng``."""
+        if not self.config.member_exploration:
+            return self.controller()
+        nets = self.averaged_nets()
+        return GreedyQController([nets[int(rng.integers(len(nets)))].copy()], self.task.actions)
+
     def exploring_controller(
         self, exploration: float, rng: np.random.Generator
     ) -> DiscreteController:
-        """Greedy, or epsilon-greedy with ``exploration`` as epsilon."""
-        return epsilon_greedy(self.controller(), exploration, rng)
+        """:meth:`collecting_controller`, epsilon-greedy with ``exploration`` as epsilon."""
+        return epsilon_greedy(self.collecting_controller(rng), exploration, rng)
 
     def networks(self) -> dict[str, MLP]:
         """``q``, then ``q_member1`` ... of an ensemble and ``q_earlier1`` ... of an averaged Q
