@@ -114,7 +114,8 @@ class NFQConfig:
         instead of the mean's. The members differ where the data does not pin Q down, so each
         one's policy tries out a different guess there for a whole episode, which a random
         action now and then does not. The tested and stored policy stays the mean. Needs
-        ``ensemble`` or ``average`` above 1.
+        ``ensemble`` or ``average`` above 1. On Table 2 (an ensemble of three) it did not let
+        more trials succeed (docs/benchmarks.md).
     """
 
     hidden: tuple[int, ...] = (5, 5)
