@@ -101,11 +101,10 @@ class NFQConfig:
         Fit every network ``restarts`` times, each from its own fresh initial weights, and
         keep the fit with the least final MSE on the pattern set: the standard guard of
         neural-network training against a poor local minimum of the fit, chosen by the
-        fit's own error, never by a test.
-        Needs ``reinitialise`` (from kept weights every restart would be the same fit). It
-        costs ``restarts`` fits per network and iteration. On Table 2 it made the successful
-        trials faster and left more trials without a success (docs/benchmarks.md). 1 (the
-        default): NFQ 2005.
+        fit's own error, never by a test. Needs ``reinitialise`` (from kept weights every
+        restart would be the same fit). It costs ``restarts`` fits per network and iteration.
+        On Table 2 it made the successful trials faster and left more trials without a
+        success (docs/benchmarks.md). 1 (the default): NFQ 2005.
     member_exploration
         Explore with randomised value functions (Osband, Blundell, Pritzel & Van Roy 2016,
         "Deep exploration via bootstrapped DQN"; Osband, Van Roy & Wen 2016): every training
@@ -160,12 +159,10 @@ class NFQConfig:
             raise ValueError(f"optimiser must be 'rprop' or 'adam', got {self.optimiser!r}")
         if self.hint_to_goal_repeat < 0:
             raise ValueError(f"hint_to_goal_repeat must be >= 0, got {self.hint_to_goal_repeat}")
-        if not isinstance(self.average, int) or self.average < 1:
-            raise ValueError(f"average must be an integer >= 1, got {self.average!r}")
-        if not isinstance(self.ensemble, int) or self.ensemble < 1:
-            raise ValueError(f"ensemble must be an integer >= 1, got {self.ensemble!r}")
-        if not isinstance(self.restarts, int) or self.restarts < 1:
-            raise ValueError(f"restarts must be an integer >= 1, got {self.restarts!r}")
+        for name in ("average", "ensemble", "restarts"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
         if self.restarts > 1 and not self.reinitialise:
             raise ValueError(
                 f"restarts ({self.restarts}) needs reinitialise: true; from kept weights "
@@ -325,16 +322,13 @@ class NFQ(BatchLearner):
     def _fit(self, net: MLP, patterns: PatternSet) -> float:
         """Fit one network to the pattern set (from fresh weights with ``reinitialise``): the
         least-MSE of :attr:`NFQConfig.restarts` fits; returns its final MSE."""
+        mean, std = patterns.inputs.mean(0), patterns.inputs.std(0)  # once for every restart
         best: MLP | None = None
         best_mse = float("inf")
         for _ in range(self.config.restarts):
             if self.config.reinitialise:
                 net.reset_parameters(self.generator)
-            net.set_input_scaling(
-                patterns.inputs.mean(0),
-                patterns.inputs.std(0),
-                keep_function=not self.config.reinitialise,
-            )
+            net.set_input_scaling(mean, std, keep_function=not self.config.reinitialise)
             mse = self.fitter.fit(net, patterns.inputs, patterns.targets).final_mse
             if self.config.restarts == 1:
                 return mse
