@@ -17,6 +17,9 @@ round. Per trial:
   200 cycles from the first test start, whole and after cycle 50 ("once balanced"; seed 004:
   -3.43 to +2.29 deg for RBF-Q, then within [-1.14, 0]).
 
+``--nfq-config YAML`` replaces NFQ's LearnConfig overrides (:data:`NFQ_OPTIONS`); give it its
+own ``--out``, since a trial recorded under other options is refused, not reused.
+
 Seed 004 reports each of its agents solving the task "within 1500 episodes" without a number;
 the goal of issue 6 is NFQ needing at least ten times fewer episodes than the online learners.
 
@@ -59,20 +62,45 @@ ZOO_DQN = {
 exploration fraction is of the step budget, here ``episodes x 200``."""
 
 
-def run_trial(learner: str, seed: int, episodes: int, every: int, out: str) -> dict:
-    """One learning run's figures (module doc), reused when already recorded."""
+def run_trial(
+    learner: str, seed: int, episodes: int, every: int, out: str, nfq_options: dict | None = None
+) -> dict:
+    """One learning run's figures (module doc), reused when already recorded.
+
+    ``nfq_options`` are NFQ's LearnConfig overrides (default :data:`NFQ_OPTIONS`); an NFQ
+    record stored under other options is refused rather than reused.
+    """
     run_dir = Path(out) / learner / f"trial-{seed:03d}"
+    options = NFQ_OPTIONS if nfq_options is None else nfq_options
+    if learner == "nfq":
+        stored = read_json(run_dir / "study.json")
+        before = None if stored is None else stored.get("nfq_options", NFQ_OPTIONS)
+        if before is not None and before != options:
+            raise ValueError(
+                f"{run_dir} holds an NFQ trial learned with {before}, not {options}: "
+                "give another --out"
+            )
     return recorded(
-        run_dir / "study.json", episodes, lambda: _learn(learner, seed, episodes, every, run_dir)
+        run_dir / "study.json",
+        episodes,
+        lambda: _learn(learner, seed, episodes, every, run_dir, options),
     )
 
 
-def _learn(learner: str, seed: int, episodes: int, every: int, run_dir: Path) -> dict:
+def _learn(
+    learner: str,
+    seed: int,
+    episodes: int,
+    every: int,
+    run_dir: Path,
+    nfq_options: dict | None = None,
+) -> dict:
     if learner in PEERS:
         return _learn_sb3_dqn(seed, episodes, every, run_dir)
     from loopfit.experiment import LearnConfig, RunDirectory, learn
 
-    base = NFQ_OPTIONS if learner == "nfq" else {"evaluate_every": every}
+    nfq_options = NFQ_OPTIONS if nfq_options is None else nfq_options
+    base = nfq_options if learner == "nfq" else {"evaluate_every": every}
     config = LearnConfig.from_dict(
         {**base, "task": TASK, "learner": learner, "episodes": episodes, "seed": seed}
     )
@@ -86,7 +114,8 @@ def _learn(learner: str, seed: int, episodes: int, every: int, run_dir: Path) ->
                 break
     first = summary.first_success.episode if summary.first_success else None
     controller = RunDirectory(run_dir).load_controller("latest")
-    return _record(learner, seed, episodes, first_balanced, first, controller, started)
+    record = _record(learner, seed, episodes, first_balanced, first, controller, started)
+    return {**record, "nfq_options": nfq_options} if learner == "nfq" else record
 
 
 def _record(
@@ -197,6 +226,12 @@ def main() -> None:
     parser.add_argument("--nfq-episodes", type=int, default=100)
     parser.add_argument("--evaluate-every", type=int, default=50)
     parser.add_argument("--learners", default="nfq," + ",".join(ONLINE))
+    parser.add_argument(
+        "--nfq-config",
+        type=Path,
+        default=None,
+        help=f"YAML of NFQ's LearnConfig overrides (default {NFQ_OPTIONS})",
+    )
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--out", type=Path, default=Path("bench/results/online-cartpole-study"))
     parser.add_argument("--quick", action="store_true", help="2 seeds, 20 / 5 episodes")
@@ -210,14 +245,20 @@ def main() -> None:
     if unknown:
         valid = ", ".join(("nfq", *ONLINE, *PEERS))
         parser.error(f"unknown learners {sorted(unknown)}; valid: {valid}")
+    nfq_options = NFQ_OPTIONS
+    if args.nfq_config is not None:
+        import yaml
+
+        nfq_options = yaml.safe_load(args.nfq_config.read_text()) or {}
+        if not isinstance(nfq_options, dict):
+            parser.error(f"--nfq-config {args.nfq_config} must hold a mapping of overrides")
     started = time.perf_counter()
     jobs = []
     for learner in learners:
         episodes = args.nfq_episodes if learner == "nfq" else args.episodes
         for seed in range(args.seeds):
-            jobs.append(
-                ((learner, seed), (learner, seed, episodes, args.evaluate_every, str(args.out)))
-            )
+            job = (learner, seed, episodes, args.evaluate_every, str(args.out), nfq_options)
+            jobs.append(((learner, seed), job))
     if args.report_only:
         records = [
             r
@@ -240,6 +281,7 @@ def main() -> None:
         "seeds": args.seeds,
         "episodes": args.episodes,
         "nfq_episodes": args.nfq_episodes,
+        "nfq_options": nfq_options,
         "workers": args.workers,
     }
     trials = write_results(args.out, "online-cartpole-study", settings, records, started)

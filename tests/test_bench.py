@@ -479,3 +479,23 @@ def test_quadrotor_transients_pulses_keep_the_rate_limit_and_beat_a_given_pid():
     none = transients.search_case(task, task.fixed_test_starts[0], impossible, axes, rate=10.0)
     assert none["fastest_rise_below_pid_overshoot_and_tv"] is None
     assert none["least_tv_below_pid_rise_and_overshoot"] is None
+
+
+def test_cartpole_study_refuses_an_nfq_record_of_other_options(tmp_path):
+    """An NFQ trial stored under one --nfq-config is not reused for another; one stored
+    before the option existed counts as the study's default options."""
+    import json
+
+    import pytest
+
+    study = _load("online_cartpole_study")
+    trial = tmp_path / "nfq" / "trial-000"
+    trial.mkdir(parents=True)
+    stored = {"learner": "nfq", "seed": 0, "episodes": 5, "first_success": 3}
+    (trial / "study.json").write_text(json.dumps(stored))
+    assert study.run_trial("nfq", 0, 5, 1, str(tmp_path))["reused"]
+    other = {"iterations_per_episode": 3, "nfq": {"reinitialise": True, "restarts": 3}}
+    with pytest.raises(ValueError, match="restarts"):
+        study.run_trial("nfq", 0, 5, 1, str(tmp_path), other)
+    (trial / "study.json").write_text(json.dumps({**stored, "nfq_options": other}))
+    assert study.run_trial("nfq", 0, 5, 1, str(tmp_path), other)["reused"]
