@@ -72,19 +72,23 @@ def run_trial(
     """
     run_dir = Path(out) / learner / f"trial-{seed:03d}"
     options = NFQ_OPTIONS if nfq_options is None else nfq_options
-    if learner == "nfq":
-        stored = read_json(run_dir / "study.json")
-        before = None if stored is None else stored.get("nfq_options", NFQ_OPTIONS)
-        if before is not None and before != options:
-            raise ValueError(
-                f"{run_dir} holds an NFQ trial learned with {before}, not {options}: "
-                "give another --out"
-            )
+    if learner == "nfq" and (why := _nfq_conflict(run_dir, options)):
+        raise ValueError(why)
     return recorded(
         run_dir / "study.json",
         episodes,
         lambda: _learn(learner, seed, episodes, every, run_dir, options),
     )
+
+
+def _nfq_conflict(run_dir: Path, options: dict) -> str | None:
+    """Why the NFQ record in ``run_dir`` cannot be reused under ``options`` (None: it can, or
+    there is none). A record from before ``--nfq-config`` was learned with :data:`NFQ_OPTIONS`."""
+    stored = read_json(run_dir / "study.json")
+    before = None if stored is None else stored.get("nfq_options", NFQ_OPTIONS)
+    if before is None or before == options:
+        return None
+    return f"{run_dir} holds an NFQ trial learned with {before}, not {options}: give another --out"
 
 
 def _learn(
@@ -252,6 +256,10 @@ def main() -> None:
         nfq_options = yaml.safe_load(args.nfq_config.read_text()) or {}
         if not isinstance(nfq_options, dict):
             parser.error(f"--nfq-config {args.nfq_config} must hold a mapping of overrides")
+    if "nfq" in learners and not args.report_only:
+        for seed in range(args.seeds):
+            if why := _nfq_conflict(args.out / "nfq" / f"trial-{seed:03d}", nfq_options):
+                parser.error(why)
     started = time.perf_counter()
     jobs = []
     for learner in learners:
