@@ -88,7 +88,7 @@ def table(results: dict) -> str:
 
 
 def main() -> None:
-    from loopfit.benchmarking import read_json, write_json
+    from loopfit.bench.executors import read_json, write_json
     from loopfit.experiment.run import environment_info
     from loopfit.tasks import make_task
 

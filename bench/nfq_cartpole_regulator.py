@@ -3,14 +3,14 @@
 Run with ``loopfit bench nfq-cartpole-regulator [--trials 20] [--episodes 500] [--workers 2]
 [--config bench/configs/nfq-cartpole-regulator.yaml]`` (then ``--report-only`` to tabulate what
 is finished). The protocol, resumption and error handling are those of
-:mod:`loopfit.nfq_tables`; results go to ``<out>/results.json``.
+:mod:`loopfit.bench.nfq_tables`; results go to ``<out>/results.json``.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from loopfit.nfq_tables import main
+from loopfit.bench.nfq_tables import main
 
 PAPER = {  # Riedmiller 2005, Table 3 (SPECS.md sect. 3.1)
     "first": {"episodes": (197.3, 75, 309), "cycles": 14439.8, "time_s": 289.0, "cost": 319.1},

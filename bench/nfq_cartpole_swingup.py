@@ -2,7 +2,7 @@
 
 Run with ``loopfit bench nfq-cartpole-swingup [--trials 5] [--episodes 150] [--workers 2]``
 (then ``--report-only``); the recorded setting is ``bench/configs/nfq-cartpole-swingup.yaml``.
-Protocol: the iterative-table protocol (:mod:`loopfit.nfq_tables`) on ``cartpole-swingup``:
+Protocol: the iterative-table protocol (:mod:`loopfit.bench.nfq_tables`) on ``cartpole-swingup``:
 greedy 250-cycle (5 s) training episodes from hanging down, NFQ after every episode, every
 policy tested on the task's test starts x 500 cycles (10 s); successful when no start hits the
 track end and every one ends upright over the middle (the task's goal: abs(x) <= 0.5 m, theta
@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from loopfit.nfq_tables import main
+from loopfit.bench.nfq_tables import main
 
 PAPER = {"source": "NFQ2.0 (2025)", "first": {"episodes": "80 to 140"}}
 

@@ -2,7 +2,7 @@
 
 Run with ``loopfit bench nfq-cstr [--trials 5] [--episodes 100] [--workers 2]`` (then
 ``--report-only``); the recorded setting is ``bench/configs/nfq-cstr.yaml``. Protocol: the
-iterative-table protocol of NFQ 2005 (:mod:`loopfit.nfq_tables`) on ``cstr-temperature``:
+iterative-table protocol of NFQ 2005 (:mod:`loopfit.bench.nfq_tables`) on ``cstr-temperature``:
 greedy 200-cycle training episodes from x1 in [0.5, 0.6], x2 in [2.55, 2.95], h in [-0.1, 0.1],
 NFQ after every episode, every policy tested on the 200 test starts x 500 cycles; successful
 when no start runs away and every one ends in the temperature band; cost = mean cycles outside
@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from loopfit.nfq_tables import main
+from loopfit.bench.nfq_tables import main
 
 PAPER = {  # seed 000, "Control of a chemical reaction by heating/cooling" (SPECS.md 3.3)
     "source": "seed 000 (online neural RL)",

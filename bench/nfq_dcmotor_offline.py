@@ -104,7 +104,7 @@ def run_trial(
     ``fqe_iterations`` > 0 ranks the tested policies by Fitted Q Evaluation on the same data
     (:func:`loopfit.learn.fqe.rank_policies`) and records the estimates and the choice.
     """
-    from loopfit.benchmarking import random_episodes
+    from loopfit.bench.executors import random_episodes
     from loopfit.data.relabel import hindsight_set_points, relabel
     from loopfit.learn import NFQ, NFQConfig
     from loopfit.tasks import make_task
@@ -252,7 +252,7 @@ def _add_choice_rows(rows: dict, budget: int, chosen_by_fqe: list[dict]) -> None
 
 
 def main() -> None:
-    from loopfit.benchmarking import read_json, run_parallel, write_json
+    from loopfit.bench.executors import read_json, run_parallel, write_json
     from loopfit.experiment.run import environment_info
 
     parser = argparse.ArgumentParser(description="Seed 002 DC motor, offline NFQ against a PI")

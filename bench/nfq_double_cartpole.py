@@ -3,7 +3,7 @@
 Run with ``loopfit bench nfq-double-cartpole [--trials 5] [--episodes 500] [--workers 2]
 [--config bench/configs/nfqca-double-cartpole.yaml --out bench/results/nfqca-double-cartpole]``
 (then ``--report-only``); the default setting is ``bench/configs/nfq-double-cartpole.yaml``.
-Protocol: the iterative-table protocol (:mod:`loopfit.nfq_tables`) on
+Protocol: the iterative-table protocol (:mod:`loopfit.bench.nfq_tables`) on
 ``double-cartpole-balance``: greedy 200-cycle training episodes from x in [-0.1, 0.1] m,
 theta_i in [-0.03, 0.03] rad at rest, learning after every episode, every policy tested on
 1000 starts from the same box for 3000 cycles (60 s, "balances forever"); successful when no
@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from loopfit.nfq_tables import main
+from loopfit.bench.nfq_tables import main
 
 PAPER = {  # seed 000, "Double cart pole: results" (SPECS.md 3.3)
     "source": "seed 000 (NFQ 364, NFQCA 136)",

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from loopfit.nfq_tables import main
+from loopfit.bench.nfq_tables import main
 
 PAPER = {  # Riedmiller 2005, Table 2 (SPECS.md sect. 3.1); 2 min 19 s and 9 min 06 s
     "first": {"episodes": (70.95, 10, 243), "cycles": 2777.0, "time_s": 139.0, "cost": 41.05},

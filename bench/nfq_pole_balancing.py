@@ -9,7 +9,7 @@ them offline for ``--iterations`` iterations (the paper does not give the number
 weights re-initialised before every iteration (``NFQ_OPTIONS``); the greedy policy is tested
 on 1000 episodes of at most 3000 cycles and a trial succeeds when
 it balances every one. Repetition r draws its episodes from one Generator seeded by r
-(:func:`loopfit.benchmarking.random_episodes`): a larger budget's start states contain a
+(:func:`loopfit.bench.executors.random_episodes`): a larger budget's start states contain a
 smaller one's (the random actions are drawn anew).
 
 Two figures per budget: the policy after the last iteration ("final", what a user would take
@@ -67,10 +67,10 @@ def run_trial(
     """NFQ on ``episodes`` random episodes of repetition ``repetition``; test at checkpoints,
     and with ``test_every_iteration`` also after every iteration until a policy succeeds;
     ``fqe_iterations`` > 0 ranks the checkpoints' policies by Fitted Q Evaluation."""
-    from loopfit.benchmarking import random_episodes
-    from loopfit.evaluation import evaluate
+    from loopfit.bench.executors import random_episodes
     from loopfit.learn import NFQ, NFQConfig, RpropConfig
     from loopfit.learn.registry import make_learner
+    from loopfit.metrics import evaluate
     from loopfit.tasks import make_task
 
     started = time.perf_counter()
@@ -206,7 +206,7 @@ def summarise(records: list[dict], budgets: tuple[int, ...], repetitions: int) -
 
 
 def main() -> None:
-    from loopfit.benchmarking import read_json, run_parallel, write_json
+    from loopfit.bench.executors import read_json, run_parallel, write_json
     from loopfit.experiment.run import environment_info
 
     parser = argparse.ArgumentParser(description="NFQ 2005 Table 1, pole balancing")

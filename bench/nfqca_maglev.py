@@ -2,7 +2,7 @@
 
 Run with ``loopfit bench nfqca-maglev [--trials 5] [--episodes 100] [--workers 2]`` (then
 ``--report-only``); the recorded setting is ``bench/configs/nfqca-maglev.yaml``. Protocol: the
-iterative-table protocol (:mod:`loopfit.nfq_tables`) on ``maglev-regulator``: exploring
+iterative-table protocol (:mod:`loopfit.bench.nfq_tables`) on ``maglev-regulator``: exploring
 160-cycle training episodes (seed 000's N = 160 at dt = 4 ms) from d in [6, 8] mm, I in
 [0.9, 1.1] A, e in [-2, 2] mm, NFQCA after every episode, every policy tested on 200 starts x
 1000 cycles (4 s); successful when no start fails and every one ends within 0.5 mm of its
@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from loopfit.nfq_tables import main
+from loopfit.bench.nfq_tables import main
 
 PAPER = {  # seed 000, "Magnetic Floating: results" (SPECS.md 3.3)
     "source": "seed 000 (NFQCA)",

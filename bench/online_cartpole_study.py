@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.benchmarking import read_json, recorded, run_parallel, write_results
+from loopfit.bench.executors import read_json, recorded, run_parallel, write_results
 
 TASK = "cartpole-balance-200"
 ONLINE = ("sarsa", "qlearning", "rbfq")
@@ -157,8 +157,8 @@ def _record(
 
 def _learn_sb3_dqn(seed: int, episodes: int, every: int, run_dir: Path) -> dict:
     """Stable-Baselines3 DQN for ``episodes`` episodes, tested every ``every`` episodes."""
-    from loopfit.evaluation import evaluate
-    from loopfit.peers import SB3DiscreteController, episode_budget, require_sb3
+    from loopfit.metrics import evaluate
+    from loopfit.peers.sb3 import SB3DiscreteController, episode_budget, require_sb3
     from loopfit.tasks import TaskEnv, make_task
 
     sb3 = require_sb3()

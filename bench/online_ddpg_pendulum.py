@@ -25,14 +25,14 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.benchmarking import recorded, run_parallel, write_results
+from loopfit.bench.executors import recorded, run_parallel, write_results
 
 TASK = "pendulum-swingup"
 GAMMAS = (0.99, 0.999)
 
 
 def _test_return(task, controller) -> float:
-    from loopfit.evaluation import evaluate
+    from loopfit.metrics import evaluate
 
     return -evaluate(task, controller).mean_cost
 
@@ -73,7 +73,7 @@ def run_peer(algorithm: str, gamma: float, seed: int, episodes: int, out: str) -
     """Stable-Baselines3's ``algorithm`` (ddpg, td3, sac) on Pendulum-v1, same steps, tested."""
     import gymnasium
 
-    from loopfit.peers import SB3Controller, sb3_continuous
+    from loopfit.peers.sb3 import SB3Controller, sb3_continuous
     from loopfit.tasks import make_task
 
     learner = sb3_continuous(algorithm)
@@ -177,7 +177,7 @@ def main() -> None:
     if args.quick:
         args.seeds, args.episodes = 1, 3
         args.out = args.out.with_name(args.out.name + "-quick")
-    from loopfit.peers import SB3_CONTINUOUS
+    from loopfit.peers.sb3 import SB3_CONTINUOUS
 
     peers = [p for p in args.peers.split(",") if p]
     if set(peers) - set(SB3_CONTINUOUS):

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.benchmarking import read_json, recorded, run_parallel, write_results
+from loopfit.bench.executors import read_json, recorded, run_parallel, write_results
 
 TASK = "cartpole-balance-200"
 VARIANTS = {"normalised returns": True, "raw returns": False}

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.benchmarking import read_json, recorded, run_parallel, write_results
+from loopfit.bench.executors import read_json, recorded, run_parallel, write_results
 
 SCHEDULES = {
     "epsilon 0.1": 0.1,

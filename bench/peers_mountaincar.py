@@ -10,14 +10,14 @@ data after every episode, the greedy policy tested on the task's 1000 starts aft
 
 - ``loopfit-nfq``: the recorded Table 2 setting (``bench/configs/nfq-mountaincar.yaml``: two
   NFQ iterations per episode from fresh weights, hint-to-goal), run by
-  :func:`loopfit.nfq_tables.run_trial`;
+  :func:`loopfit.bench.nfq_tables.run_trial`;
 - ``mushroom-fqi``: MushroomRL 1.10.2's FQI (Ernst et al. 2005) with one extra-trees ensemble
   per action (50 trees, min_samples_split 5, min_samples_leaf 2: MushroomRL's car-on-hill
   example) and ``--fqi-iterations`` iterations (default 50: the task's gamma is 1, so the
   horizon FQI sees is its iteration count), refitted from scratch on all data after every
   episode; its first episode uses random actions (there is nothing to be greedy about yet),
   the following ones its greedy policy (as NFQ's). It runs in its own environment
-  (:mod:`loopfit.peer_env`); the policy is evaluated in loopfit on the same test starts.
+  (:mod:`loopfit.peers.env`); the policy is evaluated in loopfit on the same test starts.
 
 Wall time per trial is measured in the same run on the same machine.
 """
@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.benchmarking import (
+from loopfit.bench.executors import (
     finished_records,
     read_json,
     recorded,
@@ -49,9 +49,9 @@ PAPER = {"first_episodes": 70.95, "best_cost": 28.7}  # NFQ 2005 Table 2 (SPECS.
 def _run_fqi(seed: int, episodes: int, run_dir: Path, fqi_iterations: int) -> dict:
     from loopfit.control import RandomController
     from loopfit.data.transitions import Transitions
-    from loopfit.evaluation import evaluate
     from loopfit.loop import run_episodes
-    from loopfit.peer_env import PeerController, PeerPolicy, peer_environment, write_peer_dataset
+    from loopfit.metrics import evaluate
+    from loopfit.peers.env import PeerController, PeerPolicy, peer_environment, write_peer_dataset
     from loopfit.tasks import make_task
 
     task = make_task(TASK)
@@ -109,7 +109,7 @@ def _run_fqi(seed: int, episodes: int, run_dir: Path, fqi_iterations: int) -> di
 def _run_nfq(seed: int, episodes: int, run_dir: Path) -> dict:
     import yaml
 
-    from loopfit.nfq_tables import run_trial as table_trial
+    from loopfit.bench.nfq_tables import run_trial as table_trial
 
     overrides = yaml.safe_load(NFQ_CONFIG.read_text()) or {}
     summary = table_trial(TASK, seed, episodes, str(run_dir), overrides)["summary"]
@@ -192,7 +192,7 @@ def main() -> None:
         args.out = args.out.with_name(args.out.name + "-quick")
     if min(args.trials, args.episodes, args.fqi_iterations, args.workers) < 1:
         parser.error("--trials, --episodes, --fqi-iterations and --workers must be >= 1")
-    from loopfit.peer_env import prepare_or_skip
+    from loopfit.peers.env import prepare_or_skip
 
     peers = [] if args.report_only else [w for w in learners if w == "mushroom-fqi"]
     skipped = prepare_or_skip("mushroom", peers, args.quick)

@@ -4,7 +4,7 @@ Run with ``loopfit bench peers-pole-balancing [--repetitions 10] [--budgets 50,1
 [--workers 2]`` (builds ``.venv-peers/d3rlpy`` on first use; then ``--report-only``).
 
 Protocol: repetition r and budget b give the same random episodes as ``nfq-pole-balancing``
-(:func:`loopfit.benchmarking.random_episodes`, the Table 1 training data); every learner fits
+(:func:`loopfit.bench.executors.random_episodes`, the Table 1 training data); every learner fits
 the same transitions offline and its greedy policy runs in loopfit on the task's 1000 test
 starts for 3000 cycles (all of them, so the table can say how many fail). Learners:
 
@@ -12,7 +12,7 @@ starts for 3000 cycles (all of them, so the table can say how many fail). Learne
   weights before every iteration), the final policy; ``loopfit-nfq-20-20`` the same with a
   20-20 sigmoid trunk (:data:`HIDDEN`);
 - ``d3rlpy-nfq`` and ``d3rlpy-dqn`` (d3rlpy 2.8.1 in its own environment,
-  :mod:`loopfit.peer_env`): d3rlpy's defaults (256-256 ReLU Q network, Adam at 6.25e-5,
+  :mod:`loopfit.peers.env`): d3rlpy's defaults (256-256 ReLU Q network, Adam at 6.25e-5,
   minibatch 32) with the task's gamma 0.95, its StandardObservationScaler, ``--peer-steps``
   gradient steps (default 5000) and, for DQN, a target update every 1000 steps (d3rlpy's
   default 8000 would never update within that budget).
@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from loopfit.benchmarking import (
+from loopfit.bench.executors import (
     finished_records,
     read_json,
     recorded,
@@ -85,8 +85,8 @@ def run_trial(
     run_dir.mkdir(parents=True, exist_ok=True)
 
     def compute() -> dict:
-        from loopfit.benchmarking import random_episodes
-        from loopfit.evaluation import evaluate
+        from loopfit.bench.executors import random_episodes
+        from loopfit.metrics import evaluate
         from loopfit.tasks import make_task
 
         started = time.perf_counter()
@@ -100,7 +100,7 @@ def run_trial(
             record["fit_s"] = time.perf_counter() - fit_started
             ev = evaluate(task, controller, starts, stop_on_failure=False)
         else:
-            from loopfit.peer_env import (
+            from loopfit.peers.env import (
                 PeerController,
                 PeerPolicy,
                 peer_environment,
@@ -207,7 +207,7 @@ def main() -> None:
         args.out = args.out.with_name(args.out.name + "-quick")
     if min([args.repetitions, args.iterations, args.peer_steps, args.workers, *budgets]) < 1:
         parser.error("--repetitions, --budgets, --iterations, --peer-steps, --workers: >= 1")
-    from loopfit.peer_env import prepare_or_skip
+    from loopfit.peers.env import prepare_or_skip
 
     peers = [] if args.report_only else [w for w in learners if w.startswith("d3rlpy")]
     skipped = prepare_or_skip("d3rlpy", peers, args.quick)

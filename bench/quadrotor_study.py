@@ -40,7 +40,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from loopfit.benchmarking import read_json, recorded, run_parallel, write_results
+from loopfit.bench.executors import read_json, recorded, run_parallel, write_results
 
 if TYPE_CHECKING:
     from loopfit.control.base import Controller
@@ -187,8 +187,8 @@ def _train(label: str, seed: int, episodes: int, run_dir: Path) -> dict:
 def _train_sb3(label: str, seed: int, episodes: int, run_dir: Path) -> dict:
     from stable_baselines3.common.noise import NormalActionNoise
 
-    from loopfit.evaluation import evaluate
-    from loopfit.peers import SB3Controller, episode_budget, sb3_continuous
+    from loopfit.metrics import evaluate
+    from loopfit.peers.sb3 import SB3Controller, episode_budget, sb3_continuous
     from loopfit.tasks import TaskEnv, make_task
 
     algorithm = label.split()[1].lower()
@@ -233,7 +233,7 @@ def _train_sb3(label: str, seed: int, episodes: int, run_dir: Path) -> dict:
 def _controller(record: dict) -> Controller:
     """The trained policy of a record: loopfit's from its run directory, a peer's from SB3."""
     if record.get("sb3"):
-        from loopfit.peers import SB3Controller, sb3_continuous
+        from loopfit.peers.sb3 import SB3Controller, sb3_continuous
 
         model = sb3_continuous(record["sb3"]).load(
             Path(record["run_dir"]) / f"{record['policy']}.zip"
@@ -246,8 +246,8 @@ def _controller(record: dict) -> Controller:
 
 def fly_cases(label: str, task_name: str, controller) -> tuple[dict, object]:
     """The controller on seed 001's three cases: per-case figures and the trajectories."""
-    from loopfit.compare import compare
     from loopfit.control.presets import HOVER_PWM
+    from loopfit.experiment.compare import compare
     from loopfit.metrics import applied_inputs, trajectory_metrics
     from loopfit.tasks import make_task
 

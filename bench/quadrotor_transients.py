@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.benchmarking import write_results
+from loopfit.bench.executors import write_results
 
 HOVER_HOLD_PWM = 121.0
 """The pwm that holds each case's start state and ends every pulse (the study's hover pwm)."""
@@ -79,8 +79,8 @@ def fly(task, start: np.ndarray, pwm: np.ndarray) -> np.ndarray:
 
 def pid_figures(task) -> list[dict]:
     """The GA-tuned PID's figures in the three cases (as the quadrotor study computes them)."""
-    from loopfit.compare import compare
     from loopfit.control.presets import HOVER_PWM, pid_preset
+    from loopfit.experiment.compare import compare
     from loopfit.metrics import trajectory_metrics
 
     (row,) = compare(task, {"PID": pid_preset(task)})

@@ -92,7 +92,7 @@ def figure(results: dict, out: Path) -> Path:
 
 
 def main() -> None:
-    from loopfit.benchmarking import write_json
+    from loopfit.bench.executors import write_json
     from loopfit.experiment.run import environment_info
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -20,10 +20,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from loopfit.evaluation import evaluate
 from loopfit.experiment.run import environment_info
 from loopfit.learn import MLP, MLPSpec, RpropConfig, RpropFitter
 from loopfit.learn.nfq import GreedyQController
+from loopfit.metrics import evaluate
 from loopfit.tasks import Box, make_task
 
 

@@ -33,7 +33,7 @@ def test_every_picture_docs_reports_md_shows_exists():
 
 
 def test_benchmark_tables_match_the_stored_results():
-    from loopfit.bench_tables import blocks, update
+    from loopfit.bench.tables import blocks, update
 
     doc = ROOT / "docs/benchmarks.md"
     assert len(blocks(doc.read_text())) >= 10

@@ -2,7 +2,7 @@ import numpy as np
 
 from loopfit.control import nfq2005_cartpole_controller
 from loopfit.control.baselines import baseline_controllers, lqr_design
-from loopfit.evaluation import evaluate
+from loopfit.metrics import evaluate
 from loopfit.tasks import make_task
 
 

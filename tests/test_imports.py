@@ -1,6 +1,6 @@
 """Every loopfit module imports on its own, as the first loopfit module of a fresh interpreter.
 
-An import cycle (``loopfit.loop`` -> ``loopfit.control`` -> ``loopfit.control.tuning`` ->
+An import cycle (``loopfit.loop`` -> ``loopfit.control`` -> ``loopfit.learn.pid_tuning`` ->
 ``loopfit.loop``) fails only when a module of the cycle is imported first: a script that began
 with ``from loopfit.metrics import response_metrics`` once did, while the test suite, which
 imports ``loopfit`` through other modules first, passed.
@@ -11,7 +11,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
-PEER_WORKERS = "loopfit.peer_workers."
+PEER_WORKERS = "loopfit.peers.workers."
 """Scripts that run inside a peer's own environment, beside their ``_protocol`` module."""
 
 SCRIPT = f"""

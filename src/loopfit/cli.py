@@ -533,8 +533,8 @@ def eval_command(
 ) -> None:
     """Evaluate a run's policy on its task's test set, beside the designed controllers."""
     from loopfit.control.baselines import baseline_controllers
-    from loopfit.evaluation import evaluate
     from loopfit.experiment import LearnConfig, RunDirectory
+    from loopfit.metrics import evaluate
     from loopfit.tasks import make_task
 
     _single_thread()
@@ -592,7 +592,7 @@ def compare_command(
     """Run controllers on a task's test set side by side: statistics table and overlay plots."""
     import json
 
-    from loopfit.compare import compare, resolve_controller
+    from loopfit.experiment.compare import compare, resolve_controller
     from loopfit.report import plot_comparison
     from loopfit.tasks import make_task
 
@@ -659,7 +659,7 @@ def compare_command(
 
 
 def _find_bench_script(name: str) -> Path:
-    from loopfit.benchmarking import find_bench_script
+    from loopfit.bench.executors import find_bench_script
 
     try:
         return find_bench_script(name)
@@ -697,7 +697,7 @@ def bench_command(
 
 def _bench_report(args: list[str]) -> None:
     """`bench report [--check] [DOC]`: regenerate DOC's tables from the stored results."""
-    from loopfit.bench_tables import blocks, update
+    from loopfit.bench.tables import blocks, update
 
     check = "--check" in args
     rest = [a for a in args if a != "--check"]
@@ -721,7 +721,7 @@ def _bench_report(args: list[str]) -> None:
 
 
 def _bench_list() -> None:
-    from loopfit.protocols import PROTOCOLS
+    from loopfit.bench.protocols import PROTOCOLS
 
     table = Table(title=f"{len(PROTOCOLS)} benchmark protocols (loopfit bench run NAME)")
     for column in ("name", "published figure", "what", "trials"):
@@ -733,7 +733,7 @@ def _bench_list() -> None:
 
 def _bench_run_arguments(name: str, args: list[str]) -> list[str]:
     """The script's arguments for `bench run NAME`'s uniform options (the rest pass on)."""
-    from loopfit.protocols import protocol, script_arguments
+    from loopfit.bench.protocols import protocol, script_arguments
 
     try:
         p = protocol(name)
@@ -763,7 +763,7 @@ def _bench_run_arguments(name: str, args: list[str]) -> list[str]:
             )
             if address and not inline:
                 i += 1
-            from loopfit.benchmarking import EXECUTOR_ENV
+            from loopfit.bench.executors import EXECUTOR_ENV
 
             os.environ[EXECUTOR_ENV] = f"ray:{address}" if address else "ray"
         else:
@@ -793,7 +793,7 @@ def tune_command(
     ] = "local",
 ) -> None:
     """Search a learner's settings with Optuna: minimise the episodes to the first success."""
-    from loopfit.tune import tune
+    from loopfit.bench.tune import tune
 
     _single_thread()
     _task_named(task)
@@ -836,7 +836,7 @@ def peers_command(
     ),
 ) -> None:
     """List the peers that run in environments of their own, or build them (--install)."""
-    from loopfit.peer_env import PEER_ENVIRONMENTS, peer_environment
+    from loopfit.peers.env import PEER_ENVIRONMENTS, peer_environment
 
     for name in install or []:
         try:

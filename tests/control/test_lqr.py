@@ -53,7 +53,7 @@ def test_step_linearisation_needs_a_discrete_design_and_a_known_name():
 def test_cstr_lqr_sees_the_heating_increment_only_through_the_step_map():
     from loopfit.control.base import NearestAction
     from loopfit.control.baselines import baseline_controllers, lqr_design
-    from loopfit.evaluation import evaluate
+    from loopfit.metrics import evaluate
     from loopfit.tasks import make_task
 
     task = make_task("cstr-temperature")

@@ -181,9 +181,9 @@ def _random_balance_data(tmp_path, episodes=30):
 
 
 def test_offline_selection_by_fqe_tests_only_the_chosen_policy(tmp_path):
-    from loopfit.evaluation import evaluate
     from loopfit.experiment import RunDirectory, learn_offline
     from loopfit.learn.fqe import fqe_config
+    from loopfit.metrics import evaluate
 
     path = _random_balance_data(tmp_path)
     config = LearnConfig(task="cartpole-balance", nfq=NFQConfig(rprop=RpropConfig(epochs=20)))

@@ -9,7 +9,6 @@ import torch
 from typer.testing import CliRunner
 
 from loopfit.cli import app
-from loopfit.evaluation import evaluate
 from loopfit.experiment import LearnConfig
 from loopfit.experiment.run import RunDirectory
 from loopfit.learn.ddpg import (
@@ -25,6 +24,7 @@ from loopfit.learn.nfqca import PolicyController
 from loopfit.learn.noise import GaussianNoise, NoiseConfig, OrnsteinUhlenbeckNoise
 from loopfit.learn.registry import learner_config, make_learner
 from loopfit.loop import run_episodes
+from loopfit.metrics import evaluate
 from loopfit.tasks import make_task
 
 SMALL = dict(actor_hidden=(16, 16), critic_hidden=(16, 16), batch_size=16, warmup_steps=50)

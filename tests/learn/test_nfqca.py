@@ -8,7 +8,6 @@ import torch
 
 from loopfit.control.base import ConstantController, Controller
 from loopfit.data import Transitions
-from loopfit.evaluation import evaluate
 from loopfit.learn.fitting import RpropConfig, RpropFitter
 from loopfit.learn.network import MLP
 from loopfit.learn.nfqca import (
@@ -19,6 +18,7 @@ from loopfit.learn.nfqca import (
     differentiable_forward,
 )
 from loopfit.loop import run_episodes
+from loopfit.metrics import evaluate
 from loopfit.plants.linear import LinearParams, LinearPlant
 from loopfit.tasks import make_task
 from loopfit.tasks.base import Task

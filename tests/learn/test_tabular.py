@@ -8,12 +8,12 @@ from typer.testing import CliRunner
 from loopfit.cli import app
 from loopfit.control.base import EpsilonGreedy
 from loopfit.control.tabular import TabularPolicy
-from loopfit.evaluation import evaluate
 from loopfit.experiment import LearnConfig, learn
 from loopfit.experiment.run import RunDirectory
 from loopfit.learn import LEARNERS, SARSA, QLearning, TabularConfig, make_learner
 from loopfit.learn.schedules import ConstantSchedule, ExponentialSchedule, LogSchedule
 from loopfit.loop import Step, run_episodes
+from loopfit.metrics import evaluate
 from loopfit.tasks import make_task
 
 CARTPOLE = make_task("cartpole-balance")

@@ -12,8 +12,7 @@ from loopfit.control.base import (
 from loopfit.control.linear import LinearStateFeedback, nfq2005_cartpole_controller
 from loopfit.control.lqr import LQRDesign, design_lqr
 from loopfit.control.multipoint import MultiPointController, bang_bang
-from loopfit.control.pid import PID, PIDChannel
-from loopfit.control.tuning import GAConfig, GAResult, PIDSetup, genetic_algorithm, tune_pid
+from loopfit.control.pid import PID, PIDChannel, PIDSetup
 
 __all__ = [
     "PID",
@@ -21,8 +20,6 @@ __all__ = [
     "Controller",
     "DiscreteController",
     "EpsilonGreedy",
-    "GAConfig",
-    "GAResult",
     "LQRDesign",
     "LinearStateFeedback",
     "MultiPointController",
@@ -33,7 +30,5 @@ __all__ = [
     "UniformRandomController",
     "bang_bang",
     "design_lqr",
-    "genetic_algorithm",
     "nfq2005_cartpole_controller",
-    "tune_pid",
 ]

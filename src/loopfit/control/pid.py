@@ -15,17 +15,18 @@ v_g as feed-forward bias); several channels give PID-style state feedback such a
 pole angle plus a PD on the cart position.
 
 Gains may be given per episode (arrays of shape (B,) per gain), so a whole population of gain
-sets is evaluated in one batched closed-loop run (see :mod:`loopfit.control.tuning`).
+sets is evaluated in one batched closed-loop run (see :mod:`loopfit.learn.pid_tuning`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from loopfit.control.base import Controller
+from loopfit.control.base import Controller, IncrementalOutput
 
 
 @dataclass(frozen=True)
@@ -150,3 +151,40 @@ class PID(Controller):
             u = self.u_min + np.round((u - self.u_min) / self.quantum) * self.quantum
             u = np.clip(u, self.u_min, self.u_max)
         return u[:, None]
+
+
+@dataclass(frozen=True)
+class PIDSetup:
+    """Everything but the gains of a PID for a task: channels, bias, limits, quantisation."""
+
+    channels: tuple[PIDChannel, ...]
+    bias: float = 0.0
+    u_min: float = -np.inf
+    u_max: float = np.inf
+    quantum: float | None = None
+    scale: tuple[float, ...] | None = None  # gains = genome * scale, per (channel, gain)
+    increment_of: int | None = None  # the task integrates its input: output u - obs[index]
+    max_step: float = np.inf  # the largest input step of an incremental output
+
+    def gains(self, genomes: np.ndarray) -> np.ndarray:
+        """Genomes (P, 3C) -> per-episode gains (P, C, 3)."""
+        g = np.asarray(genomes, dtype=np.float64)
+        scale = np.ones(g.shape[-1]) if self.scale is None else np.asarray(self.scale)
+        return (g * scale).reshape(*g.shape[:-1], len(self.channels), 3)
+
+    def controller(self, gains: np.ndarray, dt_s: float) -> Controller:
+        pid = PID(gains, self.channels, dt_s, self.bias, self.u_min, self.u_max, self.quantum)
+        if self.increment_of is None:
+            return pid
+        return IncrementalOutput(pid, self.increment_of, self.max_step)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "channels": [vars(c) for c in self.channels],
+            "bias": self.bias,
+            "u_min": self.u_min,
+            "u_max": self.u_max,
+            "quantum": self.quantum,
+            "increment_of": self.increment_of,
+            "max_step": self.max_step,
+        }

@@ -17,8 +17,7 @@ from typing import Any
 import numpy as np
 
 from loopfit.control.base import Controller
-from loopfit.control.pid import PIDChannel
-from loopfit.control.tuning import PIDSetup
+from loopfit.control.pid import PIDChannel, PIDSetup
 from loopfit.tasks.base import Task
 from loopfit.tasks.quadrotor import PWM_INCREMENTS
 

@@ -34,6 +34,7 @@ from loopfit.control.base import (
 )
 from loopfit.data.store import TransitionStore, read_transitions
 from loopfit.data.transitions import Transitions
+from loopfit.experiment.compare import SPECS_HELP, resolve_controller
 from loopfit.experiment.run import _atomic_write_text, environment_info
 from loopfit.learn.base import epsilon_greedy
 from loopfit.loop import run_episodes
@@ -68,7 +69,7 @@ def collection_controller(
 ) -> Callable[[np.random.Generator], Controller]:
     """The controller that collects, for a chunk's Generator: ``random`` (uniform over the
     task's actions), ``uniform`` (uniform over the task's input bounds, continuous: data for
-    NFQCA and DDPG) or any spec of :func:`loopfit.compare.resolve_controller` (``pid``,
+    NFQCA and DDPG) or any spec of :func:`loopfit.experiment.compare.resolve_controller` (``pid``,
     ``lqr``, ``run:DIR[:which]``, ...) mapped onto the task's action set, epsilon-greedy with
     ``epsilon`` > 0. The spec is resolved (and a run's networks loaded) once, here."""
     if not 0.0 <= epsilon <= 1.0:
@@ -80,7 +81,6 @@ def collection_controller(
         assert bounds is not None  # a Task always has them (the action set's range by default)
         low, high = np.array(bounds.low), np.array(bounds.high)
         return lambda rng: UniformRandomController(low, high, rng)
-    from loopfit.compare import SPECS_HELP, resolve_controller
 
     try:
         _, designed = resolve_controller(task, spec)

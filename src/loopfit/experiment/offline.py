@@ -31,7 +31,6 @@ from typing import Any
 from loopfit.data.relabel import relabel
 from loopfit.data.store import TransitionStore, read_transitions
 from loopfit.data.transitions import Transitions
-from loopfit.evaluation import Evaluation, evaluate
 from loopfit.experiment.config import LearnConfig
 from loopfit.experiment.run import (
     LearnSummary,
@@ -42,9 +41,11 @@ from loopfit.experiment.run import (
     policy_record,
 )
 from loopfit.learn.base import BatchLearner
+from loopfit.learn.fqe import rank_policies
 from loopfit.learn.models import Model
 from loopfit.learn.nfq import NFQConfig
 from loopfit.learn.registry import make_learner
+from loopfit.metrics import Evaluation, evaluate
 from loopfit.tasks.base import Task
 
 SELECTIONS = ("test", "fqe")
@@ -209,7 +210,6 @@ def _select_by_fqe(
     config: LearnConfig,
 ) -> None:
     """Rank the ``kept`` policies by FQE, store the cheapest as best, test it once."""
-    from loopfit.learn.fqe import rank_policies
 
     started = time.perf_counter()
     policies = {

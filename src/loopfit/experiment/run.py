@@ -31,14 +31,16 @@ import torch
 
 from loopfit import __version__
 from loopfit.control.base import ClippedController, Controller, on_action_set
+from loopfit.data.relabel import relabel
 from loopfit.data.store import TransitionStore, read_transitions
 from loopfit.data.transitions import Transitions
-from loopfit.evaluation import Evaluation, evaluate
 from loopfit.experiment.config import LearnConfig
+from loopfit.experiment.tensorboard import TensorBoardLog
 from loopfit.learn.base import BatchLearner
 from loopfit.learn.models import Model, load_model
 from loopfit.learn.registry import learner_class, make_learner
 from loopfit.loop import EpisodeStats, Rollout, run_episodes
+from loopfit.metrics import Evaluation, evaluate
 from loopfit.tasks.base import Task
 
 METRICS_COLUMNS = (
@@ -280,8 +282,6 @@ def learn(
 
     board = None
     if tensorboard is not None:
-        from loopfit.experiment.tensorboard import TensorBoardLog
-
         board = TensorBoardLog(tensorboard)
     with (
         open(run.metrics, "w" if new_metrics else "a", newline="") as metrics_file,
@@ -442,7 +442,6 @@ def _join_stats(parts: list[EpisodeStats]) -> EpisodeStats:
 
 def _initial_transitions(path: str, task: Task) -> Transitions:
     """Stored transitions relabelled for ``task``, their episodes renumbered 0, 1, ..."""
-    from loopfit.data.relabel import relabel
 
     source = Path(path)
     source = source / "transitions.parquet" if source.is_dir() else source
@@ -458,7 +457,8 @@ def _prior_controller(config: LearnConfig, task: Task, continuous: bool) -> Cont
     clipped to the task's input bounds), else mapped onto the task's action set."""
     if config.prior is None:
         return None
-    from loopfit.compare import resolve_controller
+
+    from loopfit.experiment.compare import resolve_controller
 
     _, controller = resolve_controller(task, config.prior)
     if continuous and task.input_bounds is not None:

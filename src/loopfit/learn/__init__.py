@@ -9,6 +9,8 @@ plant model) and ``NFPI`` (fitted policy iteration, model-based or with rollouts
 :class:`~loopfit.learn.online.OnlineLearner` s of the same loop (docs/online.md).
 ``FittedQEvaluation`` (:mod:`loopfit.learn.fqe`) estimates a given policy's path cost from
 stored transitions, to choose among offline policies (:func:`rank_policies`).
+:func:`tune_pid` tunes a PID's gains with a genetic algorithm on simulated episodes
+(:mod:`loopfit.learn.pid_tuning`).
 """
 
 from loopfit.control.tabular import TabularPolicy
@@ -22,6 +24,7 @@ from loopfit.learn.network import MLP, MLPSpec
 from loopfit.learn.nfq import NFQ, GreedyQController, NFQConfig, q_all_actions
 from loopfit.learn.nfqca import NFQCA, NFQCAConfig, PolicyController
 from loopfit.learn.noise import GaussianNoise, NoiseConfig, OrnsteinUhlenbeckNoise
+from loopfit.learn.pid_tuning import GAConfig, GAResult, genetic_algorithm, tune_pid
 from loopfit.learn.policy_iteration import NFPI, NFPIConfig
 from loopfit.learn.rbf_q import RBFFeatures, RBFQConfig, RBFQController, RBFQLearning
 from loopfit.learn.registry import LEARNERS, learner_class, make_learner
@@ -46,6 +49,8 @@ __all__ = [
     "DiscretiserSettings",
     "FitResult",
     "FittedQEvaluation",
+    "GAConfig",
+    "GAResult",
     "GaussianNoise",
     "GreedyQController",
     "LookAheadController",
@@ -70,8 +75,10 @@ __all__ = [
     "TabularConfig",
     "TabularPolicy",
     "evaluate_offline",
+    "genetic_algorithm",
     "learner_class",
     "make_learner",
     "q_all_actions",
     "rank_policies",
+    "tune_pid",
 ]

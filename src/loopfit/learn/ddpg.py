@@ -58,7 +58,6 @@ import torch
 
 from loopfit.control.base import Controller
 from loopfit.data.transitions import Transitions
-from loopfit.evaluation import evaluate
 from loopfit.learn.base import bootstrapped_targets
 from loopfit.learn.models import Model
 from loopfit.learn.network import MLP, Activation, MLPSpec
@@ -66,6 +65,7 @@ from loopfit.learn.nfqca import BoundedMap, PolicyController, action_bounds, cri
 from loopfit.learn.noise import NoiseConfig, NoiseProcess
 from loopfit.learn.online import OnlineLearner
 from loopfit.loop import Step
+from loopfit.metrics import evaluate
 from loopfit.tasks.base import Task
 
 

@@ -11,6 +11,7 @@ import matplotlib
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 
+from loopfit.experiment.run import METRICS_COLUMNS
 from loopfit.report.figures import (
     _subplots,
     save_figure,
@@ -42,7 +43,6 @@ def _read_metrics(path: Path) -> dict[str, np.ndarray]:
 def _complete_metrics(m: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """Every metrics column (NaN where a file lacks it); an offline run's ``iteration``
     stands for the episode (``offline`` marks it)."""
-    from loopfit.experiment.run import METRICS_COLUMNS
 
     n = len(next(iter(m.values()))) if m else 0
     out = {name: m.get(name, np.full(n, np.nan)) for name in METRICS_COLUMNS}

@@ -17,6 +17,7 @@ from matplotlib.patches import Patch, Rectangle
 from matplotlib.ticker import MaxNLocator
 
 from loopfit.control.base import Controller
+from loopfit.learn.nfqca import critic_values
 from loopfit.report.figures import (
     FAILURE_STYLE,
     GOAL_STYLE,
@@ -132,7 +133,6 @@ def value_and_policy(
 
 
 def _critic_value(critic: Any, obs: np.ndarray, inputs: np.ndarray) -> np.ndarray:
-    from loopfit.learn.nfqca import critic_values
 
     width = obs.shape[1] + inputs.shape[1]
     spec = getattr(critic, "spec", None)

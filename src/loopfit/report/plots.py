@@ -29,6 +29,7 @@ import numpy as np
 from matplotlib.lines import Line2D
 
 from loopfit.control.base import Controller
+from loopfit.data.store import read_transitions
 from loopfit.data.transitions import Transitions
 from loopfit.loop import Trajectories, run_episodes
 from loopfit.report.curves import plot_learning_curve, plot_learning_curves
@@ -87,8 +88,6 @@ def plot_transitions(
     of a ``transitions.parquet`` file or of a run directory holding one.
     """
     if not isinstance(transitions, Transitions):
-        from loopfit.data.store import read_transitions
-
         path = Path(transitions)
         transitions = read_transitions(path / "transitions.parquet" if path.is_dir() else path)
     ix, iy = _state_index(task, x), _state_index(task, y)

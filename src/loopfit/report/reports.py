@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from loopfit.bench_tables import bench_function, bench_module, script_table
+from loopfit.bench.tables import bench_function, bench_module, script_table
 from loopfit.report.html import Page, markdown_table
 
 MAP_VARIABLES: dict[str, tuple[str, str]] = {
@@ -77,10 +77,10 @@ def write_run_report(
 ) -> Path:
     """The report of a learning run: configuration, statistics beside the baselines, the
     learning curve, test trajectories, the value map, the data and an animation."""
-    from loopfit.compare import compare
     from loopfit.control.baselines import baseline_controllers
     from loopfit.data.store import read_transitions
     from loopfit.experiment import LearnConfig, RunDirectory
+    from loopfit.experiment.compare import compare
     from loopfit.report.animation import animate_trajectory, has_picture
     from loopfit.report.plots import (
         plot_comparison,

@@ -9,6 +9,8 @@ import numpy as np
 
 from loopfit.plants.quadrotor import PWM_MAX, Quadrotor
 from loopfit.tasks.base import Task
+from loopfit.tasks.costs import AbsoluteInputCost, QuadraticCost, SumCost, Tanh2Cost
+from loopfit.tasks.integrating import with_integrating_input
 from loopfit.tasks.markov import with_history
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
@@ -235,7 +237,6 @@ def quadrotor_altitude_delta() -> Task:
     Training episodes start with the pwm in [111, 131]; seed 001's three test cases start at
     the hover pwm 121. Cost R1 of the base state (:class:`AltitudeCost`).
     """
-    from loopfit.tasks.integrating import with_integrating_input
 
     return with_integrating_input(
         quadrotor_altitude(),
@@ -267,7 +268,6 @@ def quadrotor_altitude_delta_tanh2() -> Task:
     rises steeply within the tolerance, and the penalty on the increment discourages the
     bang-bang pwm of the learners on ``quadrotor-altitude-delta`` (docs/benchmarks.md).
     """
-    from loopfit.tasks.costs import QuadraticCost, SumCost, Tanh2Cost
 
     task = quadrotor_altitude_delta()
     n = task.plant.state_dim
@@ -310,7 +310,6 @@ def quadrotor_altitude_delta_precise() -> Task:
     for the fitted Q to resolve. The L1 penalty charges every unit of pwm movement alike
     (:class:`~loopfit.tasks.costs.AbsoluteInputCost`).
     """
-    from loopfit.tasks.costs import AbsoluteInputCost, SumCost, Tanh2Cost
 
     task = quadrotor_altitude_delta()
     z_err = task.plant.state_index("z_err")

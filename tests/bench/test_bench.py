@@ -14,8 +14,8 @@ def _load(name="nfq_cartpole_regulator"):
 
 
 def test_trial_runs_is_reused_and_failures_are_reported(tmp_path):
-    from loopfit.benchmarking import guarded
-    from loopfit.nfq_tables import finished_trials, run_trial
+    from loopfit.bench.executors import guarded
+    from loopfit.bench.nfq_tables import finished_trials, run_trial
 
     overrides = {"nfq": {"rprop": {"epochs": 5}}}
     task = "cartpole-regulator"
@@ -30,7 +30,7 @@ def test_trial_runs_is_reused_and_failures_are_reported(tmp_path):
 
 
 def test_parallel_trials_run_in_worker_processes_and_keep_going_after_a_failure():
-    from loopfit.benchmarking import run_parallel
+    from loopfit.bench.executors import run_parallel
 
     records = run_parallel(_square_or_fail, [(k, (k,)) for k in range(4)], workers=2)
     by_key = {r["key"]: r for r in records}
@@ -52,7 +52,7 @@ RUN_SLEEPY_JOBS = """
 import sys
 sys.path.insert(0, sys.argv[1])
 from sleepy_jobs import write_pid_and_sleep
-from loopfit.benchmarking import run_parallel
+from loopfit.bench.executors import run_parallel
 if __name__ == "__main__":
     run_parallel(write_pid_and_sleep, [(k, (sys.argv[1],)) for k in range(4)], workers=2)
 """
@@ -102,7 +102,7 @@ def test_ray_executor_runs_trials_on_a_local_cluster_of_two_cpus():
     import pytest
 
     ray = pytest.importorskip("ray")
-    from loopfit.benchmarking import run_parallel
+    from loopfit.bench.executors import run_parallel
 
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
@@ -121,7 +121,7 @@ def test_ray_executor_runs_trials_on_a_local_cluster_of_two_cpus():
 def test_executor_names_are_checked(monkeypatch):
     import pytest
 
-    from loopfit.benchmarking import run_parallel
+    from loopfit.bench.executors import run_parallel
 
     with pytest.raises(ValueError, match="'local', 'ray' or 'ray:ADDRESS'"):
         run_parallel(_square_or_fail, [], 1, executor="dask")
@@ -138,7 +138,7 @@ def _square_or_fail(k: int) -> dict:
 
 
 def test_table_sets_ours_beside_the_paper():
-    from loopfit.nfq_tables import policy_statistics, table
+    from loopfit.bench.nfq_tables import policy_statistics, table
 
     bench = _load()
     record = {"episode": 40, "cycles": 3000, "interaction_time_s": 60.0, "cost": 150.0}
@@ -173,7 +173,7 @@ def test_throughput_benchmark_measures_both_libraries_and_checks_parity(tmp_path
 
 
 def test_recorded_trials_are_reused_only_for_the_same_budget(tmp_path):
-    from loopfit.benchmarking import recorded
+    from loopfit.bench.executors import recorded
 
     calls = []
 
@@ -190,7 +190,7 @@ def test_recorded_trials_are_reused_only_for_the_same_budget(tmp_path):
 
 
 def test_finished_records_are_the_stored_ones_of_the_jobs(tmp_path):
-    from loopfit.benchmarking import finished_records, recorded
+    from loopfit.bench.executors import finished_records, recorded
 
     def record_file(who, seed):
         return tmp_path / f"{who}-{seed}.json"
@@ -257,7 +257,7 @@ def test_sb3_continuous_peers_keep_the_episode_budget_and_their_best_policy(tmp_
     import pytest
 
     pytest.importorskip("stable_baselines3")
-    from loopfit.peers import SB3_CONTINUOUS, episode_budget, sb3_continuous
+    from loopfit.peers.sb3 import SB3_CONTINUOUS, episode_budget, sb3_continuous
     from loopfit.tasks import TaskEnv
 
     study = _load("quadrotor_study")
@@ -349,7 +349,7 @@ def test_a_report_only_pass_keeps_the_runs_date_and_wall_time(tmp_path):
     import json
     import time
 
-    from loopfit.benchmarking import write_results
+    from loopfit.bench.executors import write_results
 
     write_results(tmp_path, "b", {"n": 1}, [{"wall_s": 1.0}], time.perf_counter() - 42.0)
     first = json.loads((tmp_path / "results.json").read_text())

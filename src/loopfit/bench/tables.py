@@ -1,7 +1,7 @@
 """Benchmark tables rendered from stored results, and docs/benchmarks.md kept in step with them.
 
 Each benchmark script in ``bench/`` has a ``table`` function that turns its stored results
-into Markdown (some via :mod:`loopfit.nfq_tables`). :func:`results_table` renders a stored
+into Markdown (some via :mod:`loopfit.bench.nfq_tables`). :func:`results_table` renders a stored
 ``results.json`` with its script's own function; :func:`regenerate` rewrites every generated
 block of a Markdown document,
 
@@ -22,7 +22,7 @@ import runpy
 from pathlib import Path
 from typing import Any
 
-from loopfit.benchmarking import find_bench_script
+from loopfit.bench.executors import find_bench_script
 
 BLOCK = re.compile(r"(<!-- table: (?P<path>\S+) -->\n)(?P<body>.*?)(<!-- /table -->)", re.S)
 
@@ -37,13 +37,13 @@ def bench_module(name: str) -> dict | None:
 
 
 def bench_function(module: dict | None, name: str) -> Any:
-    """``name`` from the script, or from :mod:`loopfit.nfq_tables` for the scripts that run
+    """``name`` from the script, or from :mod:`loopfit.bench.nfq_tables` for the scripts that run
     its iterative-table protocol (they import its ``main``)."""
     if module is None:
         return None
     if callable(module.get(name)):
         return module[name]
-    from loopfit import nfq_tables
+    from loopfit.bench import nfq_tables
 
     if module.get("main") is nfq_tables.main:
         return getattr(nfq_tables, name, None)

@@ -7,8 +7,8 @@ import pytest
 from typer.testing import CliRunner
 
 from loopfit.cli import app
-from loopfit.compare import compare, resolve_controller
 from loopfit.control.presets import PID_SETUPS, load_pid, save_pid
+from loopfit.experiment.compare import compare, resolve_controller
 from loopfit.tasks import make_task
 
 runner = CliRunner()

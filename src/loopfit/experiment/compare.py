@@ -22,9 +22,11 @@ from pathlib import Path
 import numpy as np
 
 from loopfit.control.base import Controller, on_action_set
-from loopfit.control.baselines import lqr_baseline
+from loopfit.control.baselines import baseline_controllers, lqr_baseline
 from loopfit.control.linear import nfq2005_cartpole_controller
 from loopfit.control.presets import load_pid, pid_preset
+from loopfit.experiment.config import LearnConfig
+from loopfit.experiment.run import RunDirectory
 from loopfit.loop import Trajectories, run_episodes
 from loopfit.metrics import BatchStatistics, ResponseMetrics, batch_statistics, trajectory_metrics
 from loopfit.tasks.base import Task
@@ -46,8 +48,6 @@ def resolve_controller(task: Task, spec: str) -> tuple[str, Controller]:
             raise ValueError("the NFQ 2005 linear controller exists for the cart-pole only")
         return "linear (NFQ 2005)", nfq2005_cartpole_controller(float(u_max[0]))
     if kind == "analytic" and not arg:
-        from loopfit.control.baselines import baseline_controllers
-
         analytic = baseline_controllers(task).get("analytical nonlinear")
         if analytic is None:
             raise ValueError(f"no analytical controller for task {task.name!r}")
@@ -57,8 +57,6 @@ def resolve_controller(task: Task, spec: str) -> tuple[str, Controller]:
             return f"PID ({Path(arg).stem})", load_pid(arg, task.plant.dt_s)
         return "PID (GA-tuned)", pid_preset(task)
     if kind == "run" and arg:
-        from loopfit.experiment import LearnConfig, RunDirectory
-
         path, _, which = arg.partition(":")
         run = RunDirectory(path)
         if not run.config.exists():

@@ -3,7 +3,7 @@
 d3rlpy 2.8.1 pins gymnasium 1.0.0 and MushroomRL 1.10.2 pins torch 2.5.1 and numpy 1.24.4, so
 neither installs beside loopfit. :class:`PeerEnvironment` creates ``.venv-peers/NAME`` once
 (the CPU torch that lies on this disk first, so that nothing pulls a CUDA build), and a
-*worker script* from :mod:`loopfit.peer_workers` (standard library, numpy and the peer's own
+*worker script* from :mod:`loopfit.peers.workers` (standard library, numpy and the peer's own
 package only) runs in it as a subprocess:
 
 1. loopfit writes the training data as an ``.npz`` (:func:`write_peer_dataset`: the stored
@@ -36,7 +36,7 @@ import numpy as np
 from loopfit.control.base import DiscreteController
 from loopfit.data.transitions import Transitions
 
-WORKERS = Path(__file__).parent / "peer_workers"
+WORKERS = Path(__file__).parent / "workers"
 """The worker scripts; each runs with only numpy and its peer library importable."""
 
 DEFAULT_ROOT = Path(".venv-peers")
@@ -50,7 +50,7 @@ class PeerEnvironment:
 
     Each step is one ``pip install`` argument list; a step may carry ``--no-deps`` where the
     peer's own pins would pull what cannot be installed here (MushroomRL's torch 2.5.1, a CUDA
-    build of several GB). ``worker`` is the script of :mod:`loopfit.peer_workers` it runs.
+    build of several GB). ``worker`` is the script of :mod:`loopfit.peers.workers` it runs.
     """
 
     name: str

@@ -8,8 +8,8 @@ import optuna
 import pytest
 import yaml
 
+from loopfit.bench.tune import objective, tune
 from loopfit.experiment import LearnConfig
-from loopfit.tune import objective, tune
 
 
 def small_space(trial):

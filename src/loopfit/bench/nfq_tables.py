@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from loopfit.benchmarking import run_parallel, write_json
+from loopfit.bench.executors import run_parallel, write_json
 
 
 def run_trial(task: str, seed: int, episodes: int, out: str, overrides: dict) -> dict:
@@ -56,7 +56,7 @@ def finished_trials(out: Path, seeds: range, episodes: int) -> list[dict]:
 def baseline_rows(task_name: str) -> dict[str, dict[str, Any]]:
     """The task's designed controllers on its test set."""
     from loopfit.control.baselines import baseline_controllers
-    from loopfit.evaluation import evaluate
+    from loopfit.metrics import evaluate
     from loopfit.tasks import make_task
 
     task = make_task(task_name)

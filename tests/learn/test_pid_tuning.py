@@ -4,7 +4,13 @@ import numpy as np
 import pytest
 
 from loopfit.control.pid import PIDChannel
-from loopfit.control.tuning import GAConfig, PIDSetup, genetic_algorithm, tune_pid, tune_pid_pareto
+from loopfit.learn.pid_tuning import (
+    GAConfig,
+    PIDSetup,
+    genetic_algorithm,
+    tune_pid,
+    tune_pid_pareto,
+)
 from loopfit.tasks import make_task
 
 # the robot observes (e, v) with e = p_d - p; the PID drives e to 0 with the commanded speed

@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from loopfit.bench.protocols import PROTOCOLS, protocol, script_arguments
 from loopfit.cli import app
-from loopfit.protocols import PROTOCOLS, protocol, script_arguments
 
 BENCH = Path(__file__).resolve().parents[1] / "bench"
 NFQ_TABLES = Path(__file__).resolve().parents[1] / "src" / "loopfit" / "nfq_tables.py"
@@ -18,7 +18,7 @@ runner = CliRunner()
 def _options(script: Path) -> str:
     """The source that defines the script's command line (nfq_tables for its users)."""
     text = script.read_text()
-    if "from loopfit.nfq_tables import main" in text:
+    if "from loopfit.bench.nfq_tables import main" in text:
         text += NFQ_TABLES.read_text()
     return text
 
@@ -134,7 +134,7 @@ def test_every_protocol_runs_in_its_quick_form(p, tmp_path, monkeypatch):
 def test_a_resumed_benchmark_gives_the_table_of_one_run_straight(tmp_path, monkeypatch):
     """Interrupted after its first trial and run again, a benchmark runs only the missing
     trial and tabulates exactly what one uninterrupted run does."""
-    from loopfit.bench_tables import results_table
+    from loopfit.bench.tables import results_table
 
     monkeypatch.chdir(tmp_path)
     base = ["bench", "run", "nfq-mountaincar", "--workers", "1", "--episodes", "3"]

@@ -28,9 +28,9 @@ from typing import Any
 
 import numpy as np
 
-from loopfit import loop  # a module, not its names: loopfit.loop imports loopfit.control
-from loopfit.control.base import Controller, IncrementalOutput
-from loopfit.control.pid import PID, PIDChannel
+from loopfit import loop
+from loopfit.control.pid import PIDSetup
+from loopfit.metrics import response_metrics
 from loopfit.tasks.base import Task
 
 Fitness = Callable[[np.ndarray], np.ndarray]
@@ -122,43 +122,6 @@ def _tournament(rng: np.random.Generator, scores: np.ndarray, size: int) -> int:
     return int(entrants[np.argmin(scores[entrants])])
 
 
-@dataclass(frozen=True)
-class PIDSetup:
-    """Everything but the gains of a PID for a task: channels, bias, limits, quantisation."""
-
-    channels: tuple[PIDChannel, ...]
-    bias: float = 0.0
-    u_min: float = -np.inf
-    u_max: float = np.inf
-    quantum: float | None = None
-    scale: tuple[float, ...] | None = None  # gains = genome * scale, per (channel, gain)
-    increment_of: int | None = None  # the task integrates its input: output u - obs[index]
-    max_step: float = np.inf  # the largest input step of an incremental output
-
-    def gains(self, genomes: np.ndarray) -> np.ndarray:
-        """Genomes (P, 3C) -> per-episode gains (P, C, 3)."""
-        g = np.asarray(genomes, dtype=np.float64)
-        scale = np.ones(g.shape[-1]) if self.scale is None else np.asarray(self.scale)
-        return (g * scale).reshape(*g.shape[:-1], len(self.channels), 3)
-
-    def controller(self, gains: np.ndarray, dt_s: float) -> Controller:
-        pid = PID(gains, self.channels, dt_s, self.bias, self.u_min, self.u_max, self.quantum)
-        if self.increment_of is None:
-            return pid
-        return IncrementalOutput(pid, self.increment_of, self.max_step)
-
-    def as_dict(self) -> dict[str, Any]:
-        return {
-            "channels": [vars(c) for c in self.channels],
-            "bias": self.bias,
-            "u_min": self.u_min,
-            "u_max": self.u_max,
-            "quantum": self.quantum,
-            "increment_of": self.increment_of,
-            "max_step": self.max_step,
-        }
-
-
 def pid_fitness(
     task: Task,
     setup: PIDSetup,
@@ -238,8 +201,6 @@ def tune_pid_pareto(
     evaluation cases; a case that fails or never settles counts its whole duration).
     """
     import optuna
-
-    from loopfit.metrics import response_metrics
 
     genes = 3 * len(setup.channels)
     index = task.plant.state_index(variable)

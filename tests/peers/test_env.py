@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from loopfit.data.transitions import Transitions
-from loopfit.peer_env import (
+from loopfit.peers.env import (
     DEFAULT_ROOT,
     PEER_ENVIRONMENTS,
     WORKERS,
@@ -160,7 +160,7 @@ def _ready(name: str) -> bool:
 
 @pytest.mark.skipif(not _ready("d3rlpy"), reason="no .venv-peers/d3rlpy (loopfit peers install)")
 def test_d3rlpy_nfq_fits_the_pole_data_and_answers_valid_actions(tmp_path):
-    from loopfit.benchmarking import random_episodes
+    from loopfit.bench.executors import random_episodes
     from loopfit.tasks import make_task
 
     task = make_task("pole-balance")
@@ -177,7 +177,7 @@ def test_d3rlpy_nfq_fits_the_pole_data_and_answers_valid_actions(tmp_path):
 
 @pytest.mark.skipif(not _ready("mushroom"), reason="no .venv-peers/mushroom")
 def test_mushroom_fqi_fits_mountaincar_data_and_answers_valid_actions(tmp_path):
-    from loopfit.benchmarking import random_episodes
+    from loopfit.bench.executors import random_episodes
     from loopfit.tasks import make_task
 
     task = make_task("mountaincar")

@@ -2,7 +2,7 @@
 
 ``loopfit tune TASK --learner nfq --trials N`` samples learner settings (Optuna's TPE sampler,
 seeded), runs each setting as ``--seeds`` learning runs of ``--episodes`` episodes on the
-local worker processes of :func:`loopfit.benchmarking.run_parallel` (one torch thread each),
+local worker processes of :func:`loopfit.bench.executors.run_parallel` (one torch thread each),
 and minimises a benchmark figure: the mean over seeds of the episodes to the first successful
 policy (NFQ 2005's Table 3 figure), a run without one counting ``2 x episodes``. The study
 lives in ``OUT/study.db`` (SQLite), so an interrupted search resumes: finished trials stay,
@@ -22,7 +22,7 @@ from typing import Any
 
 import yaml
 
-from loopfit.benchmarking import run_parallel, write_json
+from loopfit.bench.executors import run_parallel, write_json
 from loopfit.experiment.config import merged_settings
 
 SearchSpace = Callable[[Any], dict[str, Any]]
@@ -100,7 +100,7 @@ def tune(
 
     ``fixed`` are LearnConfig overrides every trial shares (the sampled ones win); ``space``
     replaces the learner's registered search space; ``executor`` is
-    :func:`~loopfit.benchmarking.run_parallel`'s (``"local"``, ``"ray"``, ``"ray:ADDRESS"``).
+    :func:`~loopfit.bench.executors.run_parallel`'s (``"local"``, ``"ray"``, ``"ray:ADDRESS"``).
     """
     import optuna
 

@@ -7,7 +7,7 @@ import json
 import pytest
 from typer.testing import CliRunner
 
-from loopfit.bench_tables import blocks, regenerate, results_table, update
+from loopfit.bench.tables import blocks, regenerate, results_table, update
 from loopfit.cli import app
 
 RESULTS = {

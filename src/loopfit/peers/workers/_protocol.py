@@ -1,4 +1,4 @@
-"""The worker side of :class:`loopfit.peer_env.PeerPolicy`: load, report, serve.
+"""The worker side of :class:`loopfit.peers.env.PeerPolicy`: load, report, serve.
 
 Wire format (little-endian): loopfit sends a header of two int64 (rows B, columns n) and
 B x n float64 observations; the worker answers B int64 action indices. A header (-1, L)
