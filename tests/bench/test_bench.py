@@ -3,7 +3,7 @@
 import importlib.util
 from pathlib import Path
 
-BENCH_DIR = Path(__file__).resolve().parents[1] / "bench"
+BENCH_DIR = Path(__file__).resolve().parents[2] / "bench"
 
 
 def _load(name="nfq_cartpole_regulator"):

@@ -10,8 +10,8 @@ from typer.testing import CliRunner
 from loopfit.bench.protocols import PROTOCOLS, protocol, script_arguments
 from loopfit.cli import app
 
-BENCH = Path(__file__).resolve().parents[1] / "bench"
-NFQ_TABLES = Path(__file__).resolve().parents[1] / "src" / "loopfit" / "nfq_tables.py"
+BENCH = Path(__file__).resolve().parents[2] / "bench"
+NFQ_TABLES = Path(__file__).resolve().parents[2] / "src" / "loopfit" / "bench" / "nfq_tables.py"
 runner = CliRunner()
 
 

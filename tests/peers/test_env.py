@@ -155,7 +155,7 @@ def test_environments_are_named_and_stamped_by_their_steps():
 
 
 def _ready(name: str) -> bool:
-    return PEER_ENVIRONMENTS[name].is_ready(Path(__file__).parents[1] / DEFAULT_ROOT)
+    return PEER_ENVIRONMENTS[name].is_ready(Path(__file__).parents[2] / DEFAULT_ROOT)
 
 
 @pytest.mark.skipif(not _ready("d3rlpy"), reason="no .venv-peers/d3rlpy (loopfit peers install)")
@@ -167,7 +167,7 @@ def test_d3rlpy_nfq_fits_the_pole_data_and_answers_valid_actions(tmp_path):
     data = random_episodes(task, 0, 20, of=20)
     path = write_peer_dataset(tmp_path / "d.npz", data, len(task.actions), task.gamma, 1.0)
     env = PEER_ENVIRONMENTS["d3rlpy"]
-    python = env.python(Path(__file__).parents[1] / DEFAULT_ROOT)
+    python = env.python(Path(__file__).parents[2] / DEFAULT_ROOT)
     settings = {"algorithm": "nfq", "n_steps": 50, "seed": 0}
     with PeerPolicy(python, env.worker, path, settings, tmp_path / "log") as policy:
         assert policy.info["versions"]["d3rlpy"] == "2.8.1"
@@ -184,7 +184,7 @@ def test_mushroom_fqi_fits_mountaincar_data_and_answers_valid_actions(tmp_path):
     data = random_episodes(task, 0, 5, of=5)
     path = write_peer_dataset(tmp_path / "d.npz", data, len(task.actions), task.gamma, 1.0)
     env = PEER_ENVIRONMENTS["mushroom"]
-    python = env.python(Path(__file__).parents[1] / DEFAULT_ROOT)
+    python = env.python(Path(__file__).parents[2] / DEFAULT_ROOT)
     with PeerPolicy(python, env.worker, path, {"n_iterations": 3}, tmp_path / "log") as policy:
         assert policy.info["versions"]["mushroom-rl"] == "1.10.2"
         index = policy.act_index(data.state[:5])
