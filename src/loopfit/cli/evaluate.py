@@ -1,0 +1,50 @@
+"""`loopfit eval`: a run's policy on its test set beside the designed controllers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from loopfit.cli.common import console, fail, single_thread
+from loopfit.control.baselines import baseline_controllers
+from loopfit.experiment import LearnConfig, RunDirectory
+from loopfit.metrics import evaluate
+from loopfit.tasks import make_task
+
+
+def eval_command(
+    run_dir: Annotated[Path, typer.Argument(help="a run directory written by `loopfit learn`")],
+    which: Annotated[str, typer.Option(help="best or latest network")] = "best",
+) -> None:
+    """Evaluate a run's policy on its task's test set, beside the designed controllers."""
+    single_thread()
+    run = RunDirectory(run_dir)
+    if not run.config.exists():
+        fail(f"{run_dir} is not a run directory (no config.yaml)")
+    try:
+        learned = run.load_controller(which)
+    except (FileNotFoundError, ValueError) as e:
+        fail(str(e))
+    config = LearnConfig.load(run.config)
+    task = make_task(config.task)
+    table = Table(
+        title=f"{task.name}: {task.n_test_starts} test starts x {task.test_cycles} cycles"
+    )
+    for col in ("controller", "success", "failures", "ended in goal", "mean cycles outside goal"):
+        table.add_column(col)
+    for label, controller in {
+        f"{config.learner.upper()} ({which})": learned,
+        **baseline_controllers(task),
+    }.items():
+        ev = evaluate(task, controller)
+        table.add_row(
+            label,
+            "yes" if ev.success else "no",
+            str(ev.failures),
+            str(ev.ended_in_goal),
+            f"{ev.mean_cycles_outside_goal:.1f}",
+        )
+    console.print(table)
