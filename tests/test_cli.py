@@ -167,7 +167,7 @@ def test_learn_with_a_bench_config_builds_the_benchmark_trials_config(tmp_path, 
 
     import yaml
 
-    import loopfit.experiment as experiment
+    import loopfit.cli.learn as learn_module
     from loopfit.experiment import LearnConfig
 
     seen = []
@@ -176,7 +176,7 @@ def test_learn_with_a_bench_config_builds_the_benchmark_trials_config(tmp_path, 
         seen.append(config)
         raise RuntimeError("stop: the configuration is what is tested, not the learning")
 
-    monkeypatch.setattr(experiment, "learn", record_and_stop)
+    monkeypatch.setattr(learn_module, "learn", record_and_stop)
     path = Path(__file__).parents[1] / "bench/configs/nfq-cartpole-swingup-averaged-it4.yaml"
     args = ["learn", "cartpole-swingup", "--config", str(path), "--episodes", "150"]
     runner.invoke(app, [*args, "--seed", "3", "--out", str(tmp_path / "r")])
