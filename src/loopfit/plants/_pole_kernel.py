@@ -19,8 +19,8 @@ numba loop per substep that LLVM auto-vectorises, in the way of the cart-pole ke
   sin/cos (tests/plants/test_pole.py holds them together to 1e-12). ``sin(2 theta) / 2`` is
   computed as ``sin(theta) cos(theta)``, equal up to rounding.
 
-Dynamics (LP03 sect. 5.1; SPECS.md sect. 2)
--------------------------------------------
+Dynamics (LP03 sect. 5.1)
+-------------------------
 alpha      = 1 / (m + M)                                              [1/kg]
 theta_ddot = (g sin(theta) - alpha m l theta_dot^2 sin(2 theta) / 2 - alpha cos(theta) u)
              / (4 l / 3 - alpha m l cos^2(theta))                     [rad/s^2]

@@ -2,10 +2,11 @@
 
 Description
     The classic model of the University of Michigan "Control Tutorials for MATLAB and Simulink"
-    (Messner, Tilbury, Hill, Taylor), page "Aircraft Pitch: System Modeling": a commercial
-    aircraft (data from a Boeing airliner) in steady cruise at constant altitude and speed,
-    pitched by the elevator. Seed 000 names it among the NFQCA examples ("Aircraft Pitch:
-    NFQCA Profil 1/2; NFQ Profil 1/2"). A linear plant (:class:`loopfit.plants.linear.LinearPlant`).
+    (Messner, Tilbury, Hill, Taylor), page "Aircraft Pitch: System Modeling": a commercial aircraft
+    (data from a Boeing airliner) in steady cruise at constant altitude and speed, pitched by the
+    elevator. Riedmiller, Neural RL for Control (lecture slides) names it among the NFQCA examples
+    ("Aircraft Pitch: NFQCA Profil 1/2; NFQ Profil 1/2"). A linear plant
+    (:class:`loopfit.plants.linear.LinearPlant`).
 
 State
     ``alpha`` angle of attack [rad], ``q`` pitch rate in the tutorial's scaling [rad/s]

@@ -2,11 +2,12 @@
 
 Description
     The classic model of the University of Michigan "Control Tutorials for MATLAB and Simulink",
-    page "Suspension: System Modeling" (the bus suspension example): a quarter of a bus, body
-    mass M1 on a suspension (spring K1, damper b1) over the wheel mass M2, which stands on the
-    road through the tyre (spring K2, damper b2). An actuator between body and wheel applies
-    the force U. Seed 000 names it among the NFQCA examples ("Bus-Suspension: ohne Regelung /
-    NFQCA"). A linear plant (:class:`loopfit.plants.linear.LinearPlant`).
+    page "Suspension: System Modeling" (the bus suspension example): a quarter of a bus, body mass
+    M1 on a suspension (spring K1, damper b1) over the wheel mass M2, which stands on the road
+    through the tyre (spring K2, damper b2). An actuator between body and wheel applies the force U.
+    Riedmiller, Neural RL for Control (lecture slides) names it among the NFQCA examples
+    ("Bus-Suspension: ohne Regelung / NFQCA"). A linear plant
+    (:class:`loopfit.plants.linear.LinearPlant`).
 
 State
     The tutorial's state x1..x4 plus the road height:

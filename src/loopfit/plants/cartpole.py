@@ -20,7 +20,7 @@ Dynamics
     x_ddot      = temp - m_p l theta_ddot cos theta / (m_c + m_p)
 
 Parameters
-    m_c = 1.0 kg, m_p = 0.1 kg, l = 0.5 m, g = 9.8 m/s^2, dt = 0.02 s (SPECS.md sect. 2; Gymnasium
+    m_c = 1.0 kg, m_p = 0.1 kg, l = 0.5 m, g = 9.8 m/s^2, dt = 0.02 s (Gymnasium
     CartPole-v1; CLS^2 CartPole). CLS^2 integrates with RK4 in 10 substeps, which is the default
     here; ``Integrator("euler", 1)`` reproduces Gymnasium's explicit Euler step exactly.
 

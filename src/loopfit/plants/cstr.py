@@ -1,25 +1,27 @@
 """Chemical reactor (CSTR): an exothermic first-order reaction in a cooled stirred tank.
 
 Description
-    Seed 000's "Control of a chemical reaction by heating/cooling" (x1 concentration, x2
-    temperature in the reactor, measured; goal: keep a temperature; actions change the external
-    heating/cooling by -0.05, 0 or +0.05). The seed gives no model. This is the classic
-    dimensionless CSTR of Uppal, Ray & Poore (1974) "On the dynamic behavior of continuous
-    stirred tank reactors" (Chem. Eng. Sci. 29, 967-985) with the parameter set of Hoo & Kantor
-    (1985) "An exothermic continuous stirred tank reactor is feedback equivalent to a linear
-    system" (Chem. Eng. Commun. 37, 1-10), the model of many nonlinear-control studies: with the
-    coolant at the feed temperature it has three steady states, the middle one unstable.
+    The "Control of a chemical reaction by heating/cooling" case study of Riedmiller, Neural RL for
+    Control (lecture slides) (x1 concentration, x2 temperature in the reactor, measured; goal: keep
+    a temperature; actions change the external heating/cooling by -0.05, 0 or +0.05). The slides
+    give no model. This is the classic dimensionless CSTR of Uppal, Ray & Poore (1974) "On the
+    dynamic behavior of continuous stirred tank reactors" (Chem. Eng. Sci. 29, 967-985) with the
+    parameter set of Hoo & Kantor (1985) "An exothermic continuous stirred tank reactor is feedback
+    equivalent to a linear system" (Chem. Eng. Commun. 37, 1-10), the model of many
+    nonlinear-control studies: with the coolant at the feed temperature it has three steady states,
+    the middle one unstable.
 
 State (dimensionless)
     ``x1`` reactant concentration c_A / c_Af [-] (1 - conversion); ``x2`` reactor temperature
     (T - T_f) gamma / T_f [-]; ``h`` heating/cooling variable, the dimensionless coolant
-    (jacket) temperature (T_c - T_f) gamma / T_f [-]. ``h`` is the integrating input of the seed:
+    (jacket) temperature (T_c - T_f) gamma / T_f [-]. ``h`` is the integrating input of the slides:
     it is a state that each action increments.
 
 Input
-    ``dh`` change of the heating/cooling variable per control cycle [-] (seed 000: -0.05, 0,
-    +0.05). At the start of each cycle h <- clip(h + dh, -h_max, h_max), then h is held while the
-    reactor evolves over the cycle; :meth:`Cstr.step` does this exactly (a jump, not a ramp).
+    ``dh`` change of the heating/cooling variable per control cycle [-] (the slides: -0.05, 0,
+    +0.05). At the start of each cycle h <- clip(h + dh, -h_max,
+    h_max), then h is held while the reactor evolves over the cycle; :meth:`Cstr.step` does this
+    exactly (a jump, not a ramp).
 
 Dynamics (time in units of the residence time V/q)
     r(x1, x2) = Da x1 exp(x2 / (1 + x2 / gamma))          reaction rate
@@ -35,11 +37,11 @@ Parameters
     Damkoehler number Da = 0.072, activation energy gamma = 20, heat of reaction B = 8, heat
     transfer coefficient beta = 0.3 (Hoo & Kantor 1985; the same set in many later NMPC
     benchmarks). Heating limit h_max = 2 (our choice). Control period dt = 0.1 residence times
-    (our choice; the seed is silent). RK4 with 2 substeps (checked against 64 in the tests).
+    (our choice; the slides are silent). RK4 with 2 substeps (checked against 64 in the tests).
 
 Tasks/Costs
     ``cstr-temperature`` (loopfit.tasks.cstr): hold x2 at the unstable middle steady state
-    2.752 +- 0.05 (NoTG), seed 000's 0/1 cost scaled to c_trans = 0.01.
+    2.752 +- 0.05 (NoTG), the slides' 0/1 cost scaled to c_trans = 0.01.
 
 Start
     See the task.

@@ -1,27 +1,27 @@
 """DC motor speed: a brushed DC motor driven through an integrating voltage output.
 
 Description
-    Seed 002 sect. 5 (Riedmiller, Gabel, Hafner, Lange 2009, "Reinforcement learning for robot
-    soccer", case study II; Hafner & Riedmiller 2007): a controller regulates the speed of a DC
-    motor to arbitrary set-points under changing loads. It does not choose the voltage but an
-    increment Delta U each cycle (an *integrating output*, Riedmiller 1997), so the applied
-    voltage U is part of the state. The seed's motors (on a RoboCup MidSize robot) are not
-    specified; the motor here is the classic textbook DC motor of the University of Michigan
-    Control Tutorials for MATLAB & Simulink, "DC Motor Speed: System Modeling" (Messner &
-    Tilbury), whose time constants (0.1 s mechanical, 0.5 s electrical) suit the seed's 30 Hz
+    Riedmiller et al. 2009, sect. 5 (case study II; Hafner & Riedmiller 2007): a controller
+    regulates the speed of a DC motor to arbitrary set-points under changing loads. It does not
+    choose the voltage but an increment Delta U each cycle (an *integrating output*, Riedmiller
+    1997), so the applied voltage U is part of the state. The paper's motors (on a RoboCup MidSize
+    robot) are not specified; the motor here is the classic textbook DC motor of the University of
+    Michigan Control Tutorials for MATLAB & Simulink, "DC Motor Speed: System Modeling" (Messner &
+    Tilbury), whose time constants (0.1 s mechanical, 0.5 s electrical) suit the paper's 30 Hz
     control loop.
 
 State (SI units)
-    ``I`` armature current [A], ``U`` applied armature voltage [V] (the integrating output),
-    ``E`` speed error w_d - w [rad/s], ``w`` shaft speed [rad/s], ``T_L`` load torque [N m]
-    (positive opposes positive rotation; constant during an episode, drawn per episode).
-    The set-point is w_d = E + w, constant while the motor runs (its derivative is zero, so
-    E_dot = -w_dot). The first four are seed 002's controller input (I, U, E, w); the plant
-    carries the error rather than w_d so that the seed's goal abs(E) < delta is a box over the
-    state for every set-point.
+    ``I`` armature current [A], ``U`` applied armature voltage [V] (the integrating output), ``E``
+    speed error w_d - w [rad/s], ``w`` shaft speed [rad/s], ``T_L`` load torque [N m] (positive
+    opposes positive rotation; constant during an episode, drawn per episode). The set-point is w_d
+    = E + w, constant while the motor runs (its derivative is zero, so E_dot = -w_dot). The first
+    four are the controller input of Riedmiller et al. 2009 (I, U, E, w); the plant carries the
+    error rather than w_d so that the paper's goal abs(E) < delta is a box over the state for every
+    set-point.
 
 Input
-    ``delta_U`` [V], the voltage increment (seed 002: {-0.3, -0.1, -0.01, 0, 0.01, 0.1, 0.3}).
+    ``delta_U`` [V], the voltage increment (Riedmiller et al. 2009: {-0.3, -0.1, -0.01, 0, 0.01,
+    0.1, 0.3}).
 
 Dynamics
     At the start of each cycle the increment is applied exactly,
@@ -38,16 +38,16 @@ Dynamics
 
 Parameters
     J 0.01 kg m^2, b 0.1 N m s, K 0.01 V s/rad (= N m/A), R 1 ohm, L 0.5 H (Michigan Control
-    Tutorials, "DC Motor Speed: System Modeling"); supply limit U_max 24 V (a choice: the
-    usual 24 V of MidSize robots; holding 1 rad/s against 0.02 N m needs 12 V); dt 1/30 s
-    (seed 002 sect. 6: the robot's 30 Hz sense-act loop). RK4 with 4 substeps per cycle
-    (tests check it against 64).
+    Tutorials, "DC Motor Speed: System Modeling"); supply limit U_max 24 V (a choice: the usual 24 V
+    of MidSize robots; holding 1 rad/s against 0.02 N m needs 12 V); dt 1/30 s (Riedmiller et al.
+    2009, sect. 6: the robot's 30 Hz sense-act loop). RK4 with 4 substeps per cycle (tests check it
+    against 64).
 
 Tasks/Costs
     ``dcmotor-speed`` and ``dcmotor-speed-tracking`` in :mod:`loopfit.tasks.dc_motor`.
 
 Start, End
-    Set by the tasks (regulation without terminal states, seed 002 sect. 5.2).
+    Set by the tasks (regulation without terminal states, Riedmiller et al. 2009, sect. 5.2).
 
 Version history
     v0: first version (loopfit 0.1).

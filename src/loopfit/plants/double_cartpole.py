@@ -1,11 +1,12 @@
 """The double cart-pole: two poles in series on a cart that a DC motor drives along a track.
 
 Description
-    A double inverted pendulum on a cart: pole 1 is hinged on the cart, pole 2 is hinged at the
-    tip of pole 1, both swing in the vertical plane of the track. The cart is driven by a DC
-    motor through a pinion and rack, so the input is the armature voltage (seed 000, "Double
-    cart pole" slide: u = voltage in [-6, 6] V); ``input_mode="force"`` drives the cart by a
-    force instead, as the CLS^2 ``CartDoublePole`` plant of the NFQ authors does.
+    A double inverted pendulum on a cart: pole 1 is hinged on the cart, pole 2 is hinged at the tip
+    of pole 1, both swing in the vertical plane of the track. The cart is driven by a DC motor
+    through a pinion and rack, so the input is the armature voltage (Riedmiller, Neural RL for
+    Control (lecture slides), "Double cart pole" slide: u = voltage in [-6, 6] V);
+    ``input_mode="force"`` drives the cart by a force instead, as the CLS^2 ``CartDoublePole`` plant
+    of the NFQ authors does.
 
     The mechanics follow Bogdanov (2004) "Optimal control of a double inverted pendulum on a
     cart", OGI School of Science & Engineering, OHSU, Tech. Rep. CSE-04-006, which CLS^2
@@ -64,8 +65,8 @@ Dynamics
 
 Parameters
     m0 = 1.5 kg (cart), m1 = 0.5 kg, m2 = 0.75 kg, L1 = 0.5 m, L2 = 0.75 m, g = 9.81 m/s^2:
-    CLS^2 ``CartDoublePole`` defaults, taken there from Bogdanov (2004) (SPECS.md sect. 2).
-    Control period dt = 0.02 s (CLS^2 ``CartDoublePole``; seed 000 does not state it),
+    CLS^2 ``CartDoublePole`` defaults, taken there from Bogdanov (2004).
+    Control period dt = 0.02 s (CLS^2 ``CartDoublePole``; the lecture slides do not state it),
     integrated by RK4 in 20 substeps of 1 ms (CLS^2 uses 5 explicit Euler substeps). With 20
     substeps the frictionless, unforced plant keeps its energy to better than 1e-6 of
     g (d2 + d3) over 10 s even while both poles fall and whirl (10 substeps: ~7e-6); see
@@ -74,12 +75,12 @@ Parameters
     (``config_ip02`` / ``setup_ip02_configuration``): R_m = 2.6 Ohm, K_t = 7.67e-3 N m/A,
     K_m = 7.67e-3 V s/rad, K_g = 3.71, r_mp = 6.35e-3 m, which gives k_F = 1.7235 N/V and
     k_v = 7.7236 N s/m: at most 10.3 N at standstill from 6 V, and a no-load speed of
-    1.34 m/s. Seed 000 gives only the voltage range; the motor is our documented choice.
+    1.34 m/s. The lecture slides give only the voltage range; the motor is our documented choice.
 
 Tasks/Costs
     See :mod:`loopfit.tasks.double_cartpole` (``double-cartpole-balance``,
     ``double-cartpole-regulator``): working set abs(x) <= 0.3 m, abs(theta_i) <= 0.25 rad as on
-    seed 000's slide.
+    the slides' "Double cart pole" slide.
 
 Start
     Set by the task.

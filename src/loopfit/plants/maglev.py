@@ -1,19 +1,19 @@
 """Magnetic levitation: a steel ball held below an electromagnet by the coil voltage.
 
 Description
-    Seed 000's "Magnetic Floating" NFQCA case study (state d, d_dot, I, e = d_d - d; voltage
-    input; dt = 0.004 s). The seed gives no physical parameters; this is the textbook
-    ball-and-coil model of the Quanser MAGLEV laboratory rig (Quanser Inc., "Magnetic
-    Levitation Plant (MAGLEV) User Manual" and "MAGLEV Student Workbook"): the magnetic force
-    falls with the square of the air gap, the coil is a series R-L circuit (coil resistance plus
-    a 1 Ohm current-sense resistor). The air gap d is measured downward from the electromagnet
-    face; the ball rests on a post 14 mm below the face.
+    The "Magnetic Floating" NFQCA case study of Riedmiller, Neural RL for Control (lecture slides)
+    (state d, d_dot, I, e = d_d - d; voltage input; dt = 0.004 s). The slides give no physical
+    parameters; this is the textbook ball-and-coil model of the Quanser MAGLEV laboratory rig
+    (Quanser Inc., "Magnetic Levitation Plant (MAGLEV) User Manual" and "MAGLEV Student Workbook"):
+    the magnetic force falls with the square of the air gap, the coil is a series R-L circuit (coil
+    resistance plus a 1 Ohm current-sense resistor). The air gap d is measured downward from the
+    electromagnet face; the ball rests on a post 14 mm below the face.
 
 State (SI units)
     ``d`` air gap, ball position below the coil face [m]; ``d_dot`` [m/s] (positive downward);
     ``I`` coil current [A]; ``e`` = d_d - d, position error [m] for the set-point d_d.
     The set-point is constant (d_d = d + e, so e_dot = -d_dot); carrying the error instead of
-    d_d keeps the state Markov, makes the observation exactly the seed's four variables and
+    d_d keeps the state Markov, makes the observation exactly the slides' four variables and
     lets a goal box be drawn on e. A set-point change is a jump of e (Task.exogenous).
 
 Input
@@ -29,13 +29,14 @@ Dynamics
 
 Parameters
     Quanser MAGLEV (User Manual, model parameters table): ball mass m = 0.068 kg (steel ball of
-    radius 12.7 mm), force constant K_m = 6.5308e-5 N m^2 / A^2, coil inductance L = 0.4125 H,
-    coil resistance R_c = 10 Ohm, sense resistor R_s = 1 Ohm, travel 0 to 14 mm; g = 9.81 m/s^2.
-    dt = 0.004 s (seed 000). RK4 with 4 substeps (checked against 64 substeps in the tests).
+    radius 12.7 mm), force constant K_m = 6.5308e-5 N m^2 / A^2, coil inductance L = 0.4125 H, coil
+    resistance R_c = 10 Ohm, sense resistor R_s = 1 Ohm, travel 0 to 14 mm; g = 9.81 m/s^2. dt =
+    0.004 s (the slides). RK4 with 4 substeps (checked
+    against 64 substeps in the tests).
 
 Tasks/Costs
     ``maglev-regulator`` (loopfit.tasks.maglev): bring the ball to d_d and hold it (NoTG),
-    seed 000's tanh^2 cost on e (mu = 0.002 m, C = 0.01).
+    the slides' tanh^2 cost on e (mu = 0.002 m, C = 0.01).
 
 Start
     See the task.

@@ -1,11 +1,12 @@
 """Mobile robot positioning: a wheeled robot on a line whose speed follows a commanded speed.
 
 Description
-    Seed 000's positioning example ("driving the robot to a certain position", reach and keep a
-    position fast without overshoot). The seed gives no model. A wheeled robot with an inner
-    wheel-speed controller is commonly modelled, for a controller that commands speeds, as a
-    first-order lag from commanded to actual speed (the velocity interface of seed 002's
-    soccer robots and of most mobile-robot drivers); the robot drives along one axis.
+    The positioning example of Riedmiller, Neural RL for Control (lecture slides) ("driving the
+    robot to a certain position", reach and keep a position fast without overshoot). The slides give
+    no model. A wheeled robot with an inner wheel-speed controller is commonly modelled, for a
+    controller that commands speeds, as a first-order lag from commanded to actual speed (the
+    velocity interface of the soccer robots of Riedmiller et al. 2009 and of most mobile-robot
+    drivers); the robot drives along one axis.
 
 State (SI units)
     ``p`` position [m]; ``v`` speed [m/s]; ``e`` = p_d - p, position error [m] for the target
@@ -23,9 +24,10 @@ Dynamics
     p(t) = p0 + v_cmd t + (v0 - v_cmd) T (1 - exp(-t / T)).
 
 Parameters
-    Speed time constant T = 0.2 s (our choice: a small indoor robot's speed loop; the seed is
-    silent). dt = 0.033 s (the 33 ms control cycle of the soccer robots in seed 000's dribbling
-    example and seed 002). RK4 with 4 substeps (within 1e-7 m of the closed form over 2 s).
+    Speed time constant T = 0.2 s (our choice: a small indoor robot's speed loop; the slides are
+    silent). dt = 0.033 s (the 33 ms control cycle of the soccer robots in the slides' dribbling
+    example and Riedmiller et al. 2009). RK4 with 4 substeps (within 1e-7 m of the closed form over
+    2 s).
 
 Tasks/Costs
     ``mobile-robot-positioning`` (loopfit.tasks.mobile_robot): reach p_d within 2 cm at rest

@@ -12,7 +12,7 @@ State (SI units)
     ``p`` horizontal position [m], ``v`` = dp/dt horizontal velocity [m/s].
 
 Input
-    ``force`` [N]; the seeds use u in {-4, +4} (Ernst 2005; NFQ 2005).
+    ``force`` [N]; NFQ 2005 and Ernst 2005 use u in {-4, +4}.
 
 Dynamics
     H(p)   = p^2 + p               for p < 0
@@ -38,7 +38,7 @@ Dynamics
     the energy to 1e-7 (tests/plants/test_mountain_car.py).
 
 Parameters
-    m = 1 kg, g = 9.81 m/s^2 (Ernst 2005 appendix C.2; SPECS.md sect. 2), dt = 0.05 s (CLS^2
+    m = 1 kg, g = 9.81 m/s^2 (Ernst 2005 appendix C.2), dt = 0.05 s (CLS^2
     ``MountainCar`` default ``delta_t``; NFQ 2005). Ernst 2005 uses dt = 0.1 s, integrated by
     Euler steps of 0.001 s. Default integration: RK4 with 10 substeps (h = 5 ms), split at
     p = 0; within 1e-7 of an adaptive DOP853 integration over one period.

@@ -1,10 +1,10 @@
 """The pendulum: a rod on an actuated, frictionless joint, to be swung up and balanced.
 
 Description
-    Gymnasium's ``Pendulum-v1`` (``gymnasium/envs/classic_control/pendulum.py``; seed 001 sect.
-    3.2.3 and table 3.2, as Pendulum-v0, which behaves the same). The pendulum is a uniform
-    rod of mass m and length l turning about one end; theta = 0 is upright. The torque is too
-    small to lift the rod from hanging in one go, so it must be swung up.
+    Gymnasium's ``Pendulum-v1`` (``gymnasium/envs/classic_control/pendulum.py``; the quadrotor
+    altitude thesis, sect. 3.2.3 and table 3.2, as Pendulum-v0, which behaves the same). The
+    pendulum is a uniform rod of mass m and length l turning about one end; theta = 0 is upright.
+    The torque is too small to lift the rod from hanging in one go, so it must be swung up.
 
 State (SI units)
     ``theta`` angle from upright [rad], counter-clockwise positive and not wrapped (as in
@@ -33,7 +33,7 @@ Dynamics
 
 Parameters
     g = 10 m/s^2, m = 1 kg, l = 1 m, max_speed = 8 rad/s, max_torque = 2 N m, dt = 0.05 s
-    (Gymnasium Pendulum-v1 ``__init__``; SPECS.md sect. 2; seed 001 table 3.2).
+    (Gymnasium Pendulum-v1 ``__init__``; the quadrotor altitude thesis, table 3.2).
 
 Tasks
     ``pendulum-swingup`` (:mod:`loopfit.tasks.pendulum`): Gymnasium's cost, 200-cycle episodes.

@@ -23,11 +23,11 @@ Dynamics
     theta_ddot = (g sin(theta) - alpha m l theta_dot^2 sin(2 theta) / 2 - alpha cos(theta) u)
                  / (4 l / 3 - alpha m l cos^2(theta))
 
-    (LP03 sect. 5.1; SPECS.md sect. 2.) The input is held over the control cycle.
+    (LP03 sect. 5.1.) The input is held over the control cycle.
 
 Parameters
     m = 2.0 kg pole mass, M = 8.0 kg cart mass, l = 0.5 m, g = 9.8 m/s^2, dt = 0.1 s
-    (LP03 sect. 5.1; NFQ 2005 sect. 3.1; SPECS.md sect. 2). LP03 integrates with an ODE solver;
+    (LP03 sect. 5.1; NFQ 2005 sect. 3.1). LP03 integrates with an ODE solver;
     the default here is RK4 with 10 substeps (h = 0.01 s), within 1e-7 rad of a 1000-substep RK4
     over one cycle (tests/plants/test_pole.py).
 

@@ -4,20 +4,20 @@ Description
     The vertical axis of the hector_quadrotor Gazebo model (Meyer et al. 2012, "Comprehensive
     simulation of quadrotor UAVs using ROS and Gazebo"; github tu-darmstadt-ros-pkg/
     hector_quadrotor, package hector_quadrotor_model, files quadrotor_propulsion.cpp and
-    quadrotor_aerodynamics.cpp), as seed 001 (quadrotor thesis, ch. 4.2-4.3) uses it: the
+    quadrotor_aerodynamics.cpp), as the quadrotor altitude thesis (ch. 4.2-4.3) uses it: the
     quadrotor starts level and all four motors get the same command, so it never tilts and only
     the altitude moves. The four motors are identical and see the same inflow, so one motor
     state stands for all four and the total thrust is four times one rotor's.
 
 State (SI units)
-    ``z_err`` altitude error z - z_d [m] (positive above the set-point), ``z_dot`` climb rate
-    [m/s] (positive up), ``omega`` rotor speed of each motor [rad/s], ``z_d`` altitude set-point
-    [m] (zero derivative: a per-episode constant; seed 001 uses z_d = 3 m). The altitude is
-    z = z_err + z_d. The plant integrates the error rather than z so that task regions on the
-    error (seed 001 terminates at abs(z - z_d) > 2 m) are boxes over the state whatever z_d is.
-    The motor current is *not* a state: the hector model's brushless motor and speed controller
-    give it algebraically from voltage and speed (see Dynamics); :meth:`Quadrotor.current`
-    returns it.
+    ``z_err`` altitude error z - z_d [m] (positive above the set-point), ``z_dot`` climb rate [m/s]
+    (positive up), ``omega`` rotor speed of each motor [rad/s], ``z_d`` altitude set-point [m] (zero
+    derivative: a per-episode constant; the quadrotor altitude thesis uses z_d = 3 m). The altitude
+    is z = z_err + z_d. The plant integrates the error rather than z so that task regions on the
+    error (the quadrotor altitude thesis terminates at abs(z - z_d) > 2 m) are boxes over the state
+    whatever z_d is. The motor current is *not* a state: the hector model's brushless motor and
+    speed controller give it algebraically from voltage and speed (see Dynamics);
+    :meth:`Quadrotor.current` returns it.
 
 Input
     ``pwm`` in [0, 255], the same 8-bit command for all four motors. The armature voltage is
@@ -37,35 +37,35 @@ Dynamics (hector_quadrotor_model, motor "Roxxy 2827-34 with 10x4.5 propeller")
     rotor speed              omega_dot = (M_e - M_m) / J_M
     vertical motion          z_ddot = (4 T - C_wz abs(z_dot) z_dot) / m - g
     set-point                z_d_dot = 0
-    Seed 001's eqs. (4.4)-(4.5) print the older linear motor law I = (U - Psi omega) / R_A,
-    which hector keeps only as a comment; the hector code (the simulation the thesis ran) is
-    the model here. Hector integrates the rotor speed with explicit Euler at the Gazebo step;
-    here RK4 with 4 substeps over the 10 ms control period (tests check it against 64).
+    The quadrotor altitude thesis's eqs. (4.4)-(4.5) print the older linear motor law
+    I = (U - Psi omega) / R_A, which hector keeps only as a comment; the hector code (the
+    simulation the thesis ran) is the model here. Hector integrates the rotor speed with explicit
+    Euler at the Gazebo step; here RK4 with 4 substeps over the 10 ms control period (tests check
+    it against 64).
 
     Two properties of the identified model worth knowing: the current is never negative (the
     speed controller does not brake), and k_m < 0, so with U = 0 the rotor does not stop but
     settles at omega = -k_m / (k_t CT0s) = 297 rad/s when it was already turning (omega = 0 is
-    an unstable equilibrium at U = 0). Hover (4 T = m g at z_dot = 0) needs pwm 121.1, as seed
-    001 reports ("a voltage level of 121 is required").
+    an unstable equilibrium at U = 0). Hover (4 T = m g at z_dot = 0) needs pwm 121.1, as the
+    thesis reports ("a voltage level of 121 is required").
 
 Parameters
-    Psi 0.0072422 V s, J_M 2.5730e-5 kg m^2, R_A 0.20108 ohm, k_t 0.015337 m, k_m -7.0116e-5
-    N m s, alpha_m 0.10486, beta_m 0.54926, CT0s 1.53819e-5 N s^2, CT1s -2.5224e-4 N s^2/m,
-    CT2s 0, l_m 0.275 m (hector_quadrotor_model/param/robbe_2827-34_epp1045.yaml; l_m only
-    matters for rotations and is kept for completeness); mass 1.477 kg (hector quadrotor URDF;
-    SPECS.md sect. 2); vertical drag C_wz 0.1 N s^2/m^2, F = -C_wz abs(v) v (hector
-    quadrotor_aerodynamics, value from SPECS.md sect. 2; hector's shipped yaml has 0.0);
-    supply 14.8 V (hector default); g 9.8 m/s^2 (Gazebo's default world); dt 0.01 s (100 Hz,
-    seed 001 sect. 4.3).
+    Psi 0.0072422 V s, J_M 2.5730e-5 kg m^2, R_A 0.20108 ohm, k_t 0.015337 m, k_m -7.0116e-5 N m s,
+    alpha_m 0.10486, beta_m 0.54926, CT0s 1.53819e-5 N s^2, CT1s -2.5224e-4 N s^2/m, CT2s 0, l_m
+    0.275 m (hector_quadrotor_model/param/robbe_2827-34_epp1045.yaml; l_m only matters for rotations
+    and is kept for completeness); mass 1.477 kg (hector quadrotor URDF); vertical drag C_wz 0.1 N
+    s^2/m^2, F = -C_wz abs(v) v (hector quadrotor_aerodynamics form; loopfit's value, hector's
+    shipped yaml has 0.0); supply 14.8 V (hector default); g 9.8 m/s^2 (Gazebo's default world); dt
+    0.01 s (100 Hz, the quadrotor altitude thesis, sect. 4.3).
 
 Tasks/Costs
-    ``quadrotor-altitude`` in :mod:`loopfit.tasks.quadrotor` (seed 001's R1 as a cost).
+    ``quadrotor-altitude`` in :mod:`loopfit.tasks.quadrotor` (the thesis's reward R1 as a cost).
 
 Start
     Set by the task; :meth:`Quadrotor.hover` gives the hover rotor speed and pwm.
 
 End
-    Set by the task (seed 001: abs(z_err) > 2 m, or 500 cycles).
+    Set by the task (the quadrotor altitude thesis: abs(z_err) > 2 m, or 500 cycles).
 
 Version history
     v0: first version (loopfit 0.1).

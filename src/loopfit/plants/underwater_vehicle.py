@@ -23,7 +23,7 @@ Dynamics
     (:meth:`UnderwaterVehicle.holding_thrust`).
 
 Parameters
-    The constants of the equations above and dt = 0.03 s (SPECS.md sect. 2; Hafner & Riedmiller
+    The constants of the equations above and dt = 0.03 s (Hafner & Riedmiller
     2011; ReLe ``UWVSettings``). ReLe integrates with an adaptive Runge-Kutta stepper
     (tolerance 1e-6); here RK4 with 10 substeps: within 1e-12 m/s of a fine integration away
     from v = 0, within about 1e-5 m/s on a step that crosses v = 0 (sin(abs(v)) has a kink
