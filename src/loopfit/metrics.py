@@ -8,7 +8,7 @@ Two levels:
 * :func:`response_metrics` per trajectory: rise time, settling time, overshoot and steady-state
   error of one variable moving to its target (python-control's ``step_info`` on the trajectory
   normalised to a unit step), control effort (integral of u^2 dt) and the input's total
-  variation sum |u_t - u_{t-1}| (seed 001 judges input smoothness by it).
+  variation sum |u_t - u_{t-1}| (the quadrotor altitude thesis judges input smoothness by it).
 
 And the evaluation of a controller on a task's fixed, seeded test set of start states
 (:func:`evaluate`, :class:`Evaluation`), batched. A policy *succeeds* (NFQ 2005) when no test

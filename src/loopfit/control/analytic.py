@@ -1,12 +1,12 @@
 """Analytical nonlinear controllers derived from a plant's equations.
 
-:class:`CstrLinearisingController` is the reactor's analytical nonlinear controller of seed 000
-("Control of a chemical reaction by heating/cooling", compared there with a linear and a neural
-RL controller). The seed's formula u = -k(y) y leaves its constants C_0, C_1, C_2 unstated, so
-we derive the controller of the same kind for our reactor model (Uppal, Ray & Poore 1974 with
-Hoo & Kantor's parameters, :mod:`loopfit.plants.cstr`) by exact linearisation of the
-temperature dynamics, the construction of Hoo & Kantor (1985) "An exothermic continuous stirred
-tank reactor is feedback equivalent to a linear system":
+:class:`CstrLinearisingController` is the reactor's analytical nonlinear controller of Riedmiller,
+Neural RL for Control (lecture slides) ("Control of a chemical reaction by heating/cooling",
+compared there with a linear and a neural RL controller). The slides' formula u = -k(y) y leaves its
+constants C_0, C_1, C_2 unstated, so we derive the controller of the same kind for our reactor model
+(Uppal, Ray & Poore 1974 with Hoo & Kantor's parameters, :mod:`loopfit.plants.cstr`) by exact
+linearisation of the temperature dynamics, the construction of Hoo & Kantor (1985) "An exothermic
+continuous stirred tank reactor is feedback equivalent to a linear system":
 
     x2_dot = -x2 + B r(x1, x2) - beta (x2 - h)   and we ask for   x2_dot = -lambda (x2 - x2_d)
     =>  h* = x2 + (x2 - B r(x1, x2) - lambda (x2 - x2_d)) / beta
@@ -34,9 +34,8 @@ class CstrLinearisingController(Controller):
     """dh = clip(h* - h, -max_step, max_step) on observations (x1, x2, h) (see module doc).
 
     ``rate`` is lambda [1 / residence time], the closed-loop rate of the temperature error.
-    The default 0.3 respects the seed's slew limit (0.05 per cycle of 0.1 residence times): at
-    lambda = 1 the limited increments cannot follow h* from the edges of the start set and
-    12 of 50 test starts end in a limit cycle instead of the goal.
+    The default 0.3 respects the slides' slew limit of 0.05 per cycle of 0.1 residence times
+    (at lambda = 1 the limited increments cannot follow h*: docs/design-notes.md).
     """
 
     def __init__(
@@ -73,9 +72,8 @@ class MaglevScheduledLQR(Controller):
     The set-point d_d = d + e moves only the operating point (I_eq(d_d), V_eq(d_d)), not the
     gain. The error e is left out of the design: with e_dot = -d_dot it adds an uncontrollable
     mode (d + e is constant), which the Riccati equation does not admit. Weights in SI units
-    (m, m/s, A; V): the defaults Q = diag(1e4, 1e2, 1), R = 0.01 were the best of a 4 x 2 scan
-    on ``maglev-regulator``'s test starts (every one of 200 ends in the goal, 14.2 cycles
-    outside it on average; docs/benchmarks.md). The output is clipped to [u_min, u_max].
+    (m, m/s, A; V): defaults Q = diag(1e4, 1e2, 1), R = 0.01 (chosen by a scan,
+    docs/design-notes.md). The output is clipped to [u_min, u_max].
     """
 
     def __init__(

@@ -159,7 +159,7 @@ class ClippedController(Controller):
 class IncrementalOutput(Controller):
     """Runs a controller of the absolute input on a plant that integrates its input.
 
-    With the integrating output of seed 002 case study II the plant input is a step
+    With the integrating output of Riedmiller et al. 2009, case study II the plant input is a step
     delta U and the applied voltage U is a state the controller observes. A controller
     designed for U itself (a PI on the speed error, say) is turned into one for delta U by
     returning ``u_cmd - observations[:, index]``, clipped to ``[-max_step, max_step]``.

@@ -37,12 +37,12 @@ class LinearStateFeedback(Controller):
 
 
 def nfq2005_cartpole_controller(u_limit_n: float = 10.0) -> LinearStateFeedback:
-    """The NFQ 2005 / seed 000 linear cart-pole controller R = (30.61, 7.77, 0.45, 1.72).
+    """The linear cart-pole controller R = (30.61, 7.77, 0.45, 1.72) of NFQ 2005 (Table 3).
 
-    R acts on CLS^2's state order (theta, theta_dot, x, x_dot) as u = R . s, in the convention
-    where a positive force decreases theta_ddot (SPECS.md 3.1). loopfit's cart-pole has
-    Gymnasium's order (x, x_dot, theta, theta_dot) and the same sign convention, so
-    K = -(0.45, 1.72, 30.61, 7.77). Saturated to +-``u_limit_n`` N.
+    R acts on CLS^2's state order (theta, theta_dot, x, x_dot) as u = R . s, in the convention where
+    a positive force decreases theta_ddot (Barto/Sutton; CLS^2 CartPole). loopfit's cart-pole has
+    Gymnasium's order (x, x_dot, theta, theta_dot) and the same sign convention, so K = -(0.45,
+    1.72, 30.61, 7.77). Saturated to +-``u_limit_n`` N.
     """
     r_theta, r_theta_dot, r_x, r_x_dot = 30.61, 7.77, 0.45, 1.72
     K = -np.array([[r_x, r_x_dot, r_theta, r_theta_dot]])

@@ -1,8 +1,8 @@
 """Recompute what a task says about stored transitions: cost, failure, goal, termination.
 
-A transition (s, a, s') is a fact about the plant; its cost and its flags are the task's view
-of it (seed 002, footnote 1). :func:`relabel` applies another task's view (another goal, cost,
-failure set, TG or NoTG) to the same data, so one dataset serves several tasks, or the same
+A transition (s, a, s') is a fact about the plant; its cost and its flags are the task's view of it
+(Riedmiller et al. 2009, footnote 1). :func:`relabel` applies another task's view (another goal,
+cost, failure set, TG or NoTG) to the same data, so one dataset serves several tasks, or the same
 task with a new cost. The plant state layout must be the same.
 
 An episode's last transition that was terminal under the old task but is not under the new one

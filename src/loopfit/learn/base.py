@@ -1,4 +1,5 @@
-"""The interface every batch learner of the NFQ family implements (seed 002 sect. 3.2, fig. 2).
+"""The interface every batch learner of the NFQ family implements (Riedmiller et al. 2009, sect.
+3.2, fig. 2).
 
 A batch learner turns stored transitions into a controller: each *iteration* builds a pattern
 set from the transitions (by dynamic programming, Monte-Carlo path costs, or a model's
@@ -87,7 +88,7 @@ def bootstrapped_targets(
 
     A failure gets the task's failure cost C-, a goal-terminal transition (terminal under TG,
     not a failure) its immediate cost c, every other transition (NoTG steps, time-limit
-    truncations) c + gamma V(s') (SPECS.md sect. 1; seed 002 sect. 3.2). NFQ and NFQCA differ
+    truncations) c + gamma V(s') (Riedmiller et al. 2009, sect. 3.2). NFQ and NFQCA differ
     only in V(s'): min_b Q(s', b) or Q(s', pi(s')).
     """
     cost = transitions.cost
@@ -106,12 +107,9 @@ def collapsed_share(transitions: Transitions, next_value: np.ndarray) -> float:
 
     With costs of the state (tanh^2, quadratic, minimum-time), the step out of s' costs about
     what the step into it did, so V(s') far below c(s, a) cannot come from the costs: it is a
-    fitted value that extrapolates low, and the minimum over actions picks it (the per-action
-    collapse of docs/benchmarks.md). Terminal transitions and zero costs are not counted.
-    A diagnostic, not an alarm: early in learning, on few data, the minimum over actions is
-    optimistic and the share can be high for a while (the quick protocol runs show 30-100 %
-    in their first iterations); what marks a collapse is a share that stays near 1 while data
-    accumulates (0.95-1.0 for the collapsed quadrotor networks, 0 for the healthy runs).
+    fitted value that extrapolates low, and the minimum over actions picks it. Terminal
+    transitions and zero costs are not counted. A diagnostic, not an alarm: a collapse is a
+    share that stays near 1 while data accumulates (values seen: docs/design-notes.md).
     """
     counted = ~transitions.terminal & (transitions.cost > 0)
     if not counted.any():

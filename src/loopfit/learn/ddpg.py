@@ -1,10 +1,10 @@
 """DDPG: Deep Deterministic Policy Gradient (Lillicrap et al. 2016), with costs, online.
 
-Lillicrap, T. P., Hunt, J. J., Pritzel, A., Heess, N., Erez, T., Tassa, Y., Silver, D. &
-Wierstra, D. (2016), "Continuous control with deep reinforcement learning", ICLR,
-arXiv:1509.02971 (algorithm 1; hyper-parameters in sect. 7); seed 001 sect. 3.3 (Pendulum-v0)
-and sect. 4.3.1 (quadrotor altitude, "precision training"). DDPG learns the same two networks
-as NFQCA (:mod:`loopfit.learn.nfqca`), but online, with stochastic gradients:
+Lillicrap, T. P., Hunt, J. J., Pritzel, A., Heess, N., Erez, T., Tassa, Y., Silver, D. & Wierstra,
+D. (2016), "Continuous control with deep reinforcement learning", ICLR, arXiv:1509.02971 (algorithm
+1; hyper-parameters in sect. 7); the quadrotor altitude thesis, sect. 3.3 (Pendulum-v0) and sect.
+4.3.1 (quadrotor altitude, "precision training"). DDPG learns the same two networks as NFQCA
+(:mod:`loopfit.learn.nfqca`), but online, with stochastic gradients:
 
 * the critic Q(o, a), an MLP (ReLU hidden units, linear output) estimating the expected
   discounted *cost* of applying the plant input a in observation o and following the actor;
@@ -31,18 +31,17 @@ from the buffer:
 Exploration adds an Ornstein-Uhlenbeck (or Gaussian) process (:mod:`loopfit.learn.noise`), in
 units of the half-range of the input bounds, to the actor's output and clips to the bounds.
 
-*Precision training* (seed 001 sect. 4.3.1): once triggered, exploration stops (the
-exploring controller is the greedy actor), :meth:`DDPG.observe` stores nothing and takes no
+*Precision training* (the thesis, sect. 4.3.1): once triggered, exploration stops
+(the exploring controller is the greedy actor), :meth:`DDPG.observe` stores nothing and takes no
 steps, and every :meth:`DDPG.iterate` call (once per collection round of
-:func:`loopfit.experiment.learn`, before its evaluation) runs ``precision_steps`` gradient
-steps per iteration on the replay buffer. The seed entered it by hand when the evaluation
-return was high enough; here it is entered after ``precision_after_episodes`` episodes, or when
-the learner's own evaluation of its greedy actor on the task's test set (the same set and
-rollout as learn()'s evaluation, run by :meth:`DDPG.iterate` after each round until the level
-is reached) has a mean episode cost (:attr:`Evaluation.mean_cost`, the sum of immediate costs
-per test episode) at or below ``precision_cost``, or by calling
-:meth:`DDPG.enter_precision_training`. It does not stop learn() from running its episodes:
-they run greedily and are still written to the run's transitions.
+:func:`loopfit.experiment.learn`, before its evaluation) runs ``precision_steps`` gradient steps per
+iteration on the replay buffer. The thesis entered it by hand when the evaluation return was high
+enough; here it is entered after ``precision_after_episodes`` episodes, or when the learner's own
+evaluation of its greedy actor on the task's test set (the same set and rollout as learn()'s
+evaluation, run by :meth:`DDPG.iterate` after each round until the level is reached) has a mean
+episode cost (:attr:`Evaluation.mean_cost`, the sum of immediate costs per test episode) at or below
+``precision_cost``, or by calling :meth:`DDPG.enter_precision_training`. It does not stop learn()
+from running its episodes: they run greedily and are still written to the run's transitions.
 """
 
 from __future__ import annotations
@@ -71,7 +70,7 @@ from loopfit.tasks.base import Task
 
 @dataclass(frozen=True)
 class DDPGConfig:
-    """Settings of DDPG; defaults after Lillicrap et al. (2016) sect. 7 and seed 001 sect. 3.3.3.
+    """Settings of DDPG; defaults after Lillicrap et al. (2016) sect. 7 and the thesis, sect. 3.3.3.
 
     actor_hidden, critic_hidden
         Hidden layer sizes (400, 300) of mu(o) and Q(o, a).
@@ -81,14 +80,15 @@ class DDPGConfig:
         Adam learning rates, 1e-4 and 1e-3.
     critic_weight_decay
         L2 penalty on the critic's parameters (weights and biases), as Adam's ``weight_decay``:
-        seed 001 uses 1e-3 on the pendulum (Lillicrap et al.: 1e-2) and drops it for the
-        quadrotor, whose gamma 0.99999 allows values up to c_max / (1 - gamma); 0 is off.
+        the thesis uses 1e-3 on the pendulum (Lillicrap et al.: 1e-2) and drops
+        it for the quadrotor, whose gamma 0.99999 allows values up to c_max / (1 - gamma); 0 is off.
     batch_size
         Minibatch size of every gradient step (64).
     tau
         Soft target update rate, theta' <- tau theta + (1 - tau) theta' (0.001).
     gamma
-        Discount factor; ``None`` keeps the task's (seed 001: 0.99, better 0.999 on the pendulum).
+        Discount factor; ``None`` keeps the task's (the thesis: 0.99, better
+        0.999 on the pendulum).
     buffer_size
         Replay buffer capacity in transitions (1e6); the oldest are overwritten.
     warmup_steps
@@ -109,9 +109,10 @@ class DDPGConfig:
         Exploration noise (:class:`~loopfit.learn.noise.NoiseConfig`), in units of the half-range
         (high - low) / 2 of the input bounds: OU with theta 0.15, sigma 0.2, dt the task's cycle.
     precision_after_episodes, precision_cost, precision_steps
-        Precision training (module docstring): entered after this many episodes, or when the
-        greedy actor's mean test-episode cost is at or below ``precision_cost`` (``None``: never);
-        then ``precision_steps`` (10, seed 001) gradient steps per iteration, between evaluations.
+        Precision training (module docstring): entered after this many episodes, or when the greedy
+        actor's mean test-episode cost is at or below ``precision_cost`` (``None``: never); then
+        ``precision_steps`` (10, the thesis) gradient steps per iteration,
+        between evaluations.
     """
 
     actor_hidden: tuple[int, ...] = (400, 300)

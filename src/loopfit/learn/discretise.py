@@ -6,15 +6,15 @@ varies fastest, as indexing a NumPy array of shape ``buckets`` with the bucket t
 back to the per-variable buckets with :meth:`StateDiscretiser.unravel`. Three modes
 (:class:`DiscretiserSettings`):
 
-``"bounds"`` (seed 004, appendix I: ``discretize_state``)
-    Variable i with ``buckets[i]`` buckets between ``lower[i]`` and ``upper[i]`` (in the
-    variable's own units) lands in bucket ``round((buckets[i] - 1) * (o - lower[i]) /
-    (upper[i] - lower[i]))``, clipped into [0, buckets[i] - 1], so values beyond the bounds
-    fall into the edge buckets. The rounding is round-half-to-even, as Python's ``round`` in
-    the seed's code. The seed writes ``o + |lower|``, the same for ``lower <= 0``; loopfit
-    writes ``o - lower`` so that a positive lower bound means what it says. With 1 bucket a
-    variable is left out (its bounds are not used). The two end buckets are half as wide as
-    the inner ones (the rounding's centres lie at the bounds).
+``"bounds"`` (Ali, cart-pole dissertation, appendix I: ``discretize_state``)
+    Variable i with ``buckets[i]`` buckets between ``lower[i]`` and ``upper[i]`` (in the variable's
+    own units) lands in bucket ``round((buckets[i] - 1) * (o - lower[i]) / (upper[i] - lower[i]))``,
+    clipped into [0, buckets[i] - 1], so values beyond the bounds fall into the edge buckets. The
+    rounding is round-half-to-even, as Python's ``round`` in the dissertation's code. The
+    dissertation writes ``o + |lower|``, the same for ``lower <= 0``; loopfit writes ``o - lower``
+    so that a positive lower bound means what it says. With 1 bucket a variable is left out (its
+    bounds are not used). The two end buckets are half as wide as the inner ones (the rounding's
+    centres lie at the bounds).
 ``"edges"``
     Explicit inner bin edges per variable, strictly increasing: with edges e_1 < ... < e_k a
     variable has k + 1 buckets, bucket j covering [e_j, e_{j+1}) (values below e_1 in bucket
@@ -193,7 +193,7 @@ class StateDiscretiser:
                 ],
                 axis=1,
             ).astype(np.int64)
-        # seed 004's order of operations: (buckets - 1) * ((o - lower) / (upper - lower))
+        # the dissertation's order of operations: (buckets - 1) * ((o - lower) / (upper - lower))
         scaled = np.rint(self._top * ((obs - self._lower) / self._span))
         return np.clip(scaled, 0, self._top).astype(np.int64)
 

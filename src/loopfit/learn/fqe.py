@@ -1,13 +1,11 @@
 """Fitted Q Evaluation: the path cost of a given policy, estimated from stored transitions.
 
 Offline NFQ (``loopfit learn --data``) yields one policy per iteration and, without a plant,
-no test to choose among them; the DC motor's figures are not monotone in the iterations
-(docs/benchmarks.md). Fitted Q Evaluation (FQE; Le, Voloshin & Yue 2019, "Batch policy learning
-under constraints", ICML; Paine et al. 2020, "Hyperparameter selection for offline
-reinforcement learning", for its use in choosing among offline policies, as d3rlpy's offline
-policy selection does) estimates a policy's
-value from the same transitions: it is NFQ with the successor valued under the policy instead
-of the best action,
+no test to choose among them. Fitted Q Evaluation (FQE; Le, Voloshin & Yue 2019, "Batch policy
+learning under constraints", ICML; used to choose among offline policies by Paine et al. 2020,
+"Hyperparameter selection for offline reinforcement learning", and by d3rlpy) estimates a
+policy's value from the same transitions: NFQ with the successor valued under the policy
+instead of the best action,
 
     target = c + gamma * Q(s', pi(s'))     (C- on failure, c when goal-terminal),
 

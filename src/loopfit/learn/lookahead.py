@@ -1,21 +1,20 @@
 """One-step look-ahead with the plant model, and the state-value learners built on it.
 
-Neural fitted value iteration (seed 002 sect. 3.2.1) and the model-based neural fitted policy
-iteration (sect. 3.2.3) learn a state-value (cost-to-go) function J(s) and act greedily on it
-through the model (seed 002 eqs. 2 and 7):
+Neural fitted value iteration (Riedmiller et al. 2009, sect. 3.2.1) and the model-based neural
+fitted policy iteration (sect. 3.2.3) learn a state-value (cost-to-go) function J(s) and act
+greedily on it through the model (Riedmiller et al. 2009, eqs. 2 and 7):
 
     pi(s) = argmin_a  c(s, a, s'_a) + gamma J(s'_a),    s'_a = model(s, a)
 
-with the task's own rules for the end of a transition, the same as NFQ's targets (SPECS.md
-sect. 1):
+with the task's own rules for the end of a transition, the same as NFQ's targets:
 
 * s'_a in S- (failure):               value = C- (the task's ``failure_cost``)
 * s'_a in S+ under TG (goal-terminal): value = c(s, a, s'_a)
 * otherwise:                          value = c(s, a, s'_a) + gamma J(s'_a)
 
 The model is the task's plant stepped without the task's input noise or exogenous changes: the
-deterministic p_ss'(a) of seed 002, as case study I uses the known soccer-server model with an
-idle opponent (sect. 4.3). For a stochastic task the look-ahead therefore plans for the
+deterministic p_ss'(a) of Riedmiller et al. 2009, as case study I uses the known soccer-server model
+with an idle opponent (sect. 4.3). For a stochastic task the look-ahead therefore plans for the
 noise-free plant.
 
 The look-ahead needs the plant state: the value function is defined on states, and the model
@@ -142,16 +141,16 @@ class ValueNetworkConfig:
     """Settings of a learner's network and its fitting (the base of NFVI's and NFPI's configs).
 
     hidden
-        Hidden layer sizes. Case study I of seed 002 (sect. 4.4) uses one hidden layer of 18
-        sigmoid units (9:18:1).
+        Hidden layer sizes. Case study I of Riedmiller et al. 2009 (sect. 4.4) uses one hidden layer
+        of 18 sigmoid units (9:18:1).
     hidden_activation
-        ``"sigmoid"`` (seed 002), ``"tanh"``, ``"relu"`` or ``"linear"``; the output is a
-        sigmoid (path costs lie in [0, C-] = [0, 1], seed 002 sect. 3.3).
+        ``"sigmoid"`` (Riedmiller et al. 2009), ``"tanh"``, ``"relu"`` or ``"linear"``; the output
+        is a sigmoid (path costs lie in [0, C-] = [0, 1], Riedmiller et al. 2009, sect. 3.3).
     init_range
         Initial weights from U[-init_range, init_range].
     rprop
-        Full-batch Rprop settings for every fit ("Rprop using default parameters", seed 002
-        sect. 4.4); 300 epochs per iteration by default.
+        Full-batch Rprop settings for every fit ("Rprop using default parameters", Riedmiller et al.
+        2009 sect. 4.4); 300 epochs per iteration by default.
     reinitialise
         Draw fresh weights before every fit instead of continuing from the last ones.
     """
@@ -198,8 +197,8 @@ def fit_network(
 ) -> float:
     """Fit ``net`` in place to one pattern set; returns the final MSE.
 
-    The input scaling is set from the pattern set (zero mean, unit standard deviation, seed
-    002), keeping the network's function unless it is re-initialised first.
+    The input scaling is set from the pattern set (zero mean, unit standard deviation, Riedmiller et
+    al. 2009), keeping the network's function unless it is re-initialised first.
     """
     if reinitialise:
         net.reset_parameters(generator)

@@ -1,10 +1,10 @@
 """Multilayer perceptrons with flat parameters, built-in input scaling and safe storage.
 
 The NFQ networks are small (5-5-5-1 in Riedmiller 2005) and are fitted on tens of thousands of
-patterns for hundreds of full-batch epochs, so the parameters live in one flat float32 tensor
-(one Rprop state, views per layer) and the fitting code in :mod:`loopfit.learn.fitting`
-backpropagates by hand in a (features, patterns) layout. Inputs are normalised to zero mean and
-unit standard deviation from the data (seed 002); changing the scaling re-parametrises the first
+patterns for hundreds of full-batch epochs, so the parameters live in one flat float32 tensor (one
+Rprop state, views per layer) and the fitting code in :mod:`loopfit.learn.fitting` backpropagates by
+hand in a (features, patterns) layout. Inputs are normalised to zero mean and unit standard
+deviation from the data (Riedmiller et al. 2009); changing the scaling re-parametrises the first
 layer so the network's function is unchanged.
 """
 

@@ -1,8 +1,8 @@
 """Neural Fitted Q Iteration (Riedmiller 2005), the heart of loopfit.
 
 Each NFQ iteration builds a pattern set from all transitions by one step of dynamic programming
-and fits the Q network to it by full-batch Rprop (seed 002 sect. 3.2, fig. 2). For a transition
-(s, a, s') with immediate cost c (SPECS.md sect. 1):
+and fits the Q network to it by full-batch Rprop (Riedmiller et al. 2009, sect. 3.2, fig. 2).
+For a transition (s, a, s') with immediate cost c:
 
 * s' in S- (failure):              target = C- (1.0)
 * s' in S+ under TG (goal-terminal): target = c
@@ -41,93 +41,64 @@ from loopfit.tasks.base import Task
 
 @dataclass(frozen=True)
 class NFQConfig:
-    """Settings of NFQ; defaults follow NFQ 2005 and the CLS^2 demos.
+    """Settings of :class:`NFQ`; the defaults are NFQ 2005's (and the CLS^2 demo configurations).
 
     hidden
-        Hidden layer sizes (5, 5) gives the paper's 5-5-5-1 for the cart-pole (4 state inputs
-        and 1 action input).
-    rprop
-        Rprop settings, 300 epochs per NFQ iteration by default (an
-        :class:`~loopfit.learn.fitting.RpropConfig` or a mapping of its fields, as in YAML).
+        Hidden layer sizes; (5, 5) is the paper's 5-5-5-1 network for the cart-pole.
+    rprop, adam
+        Fitting settings, a :class:`~loopfit.learn.fitting.RpropConfig` /
+        :class:`~loopfit.learn.fitting.AdamConfig` or a mapping of its fields (as in YAML).
+        Rprop runs 300 full-batch epochs per NFQ iteration by default.
     optimiser
-        ``"rprop"`` (full-batch, NFQ 2005) or ``"adam"`` (minibatch, NFQ2.0), fitted with
-        ``rprop`` or ``adam`` settings (each a config object or a mapping of its fields)
-        through the same fitting interface.
+        ``"rprop"`` (full batch, NFQ 2005) or ``"adam"`` (minibatch, NFQ2.0).
     hint_to_goal_repeat
-        How often each hint pattern (hint state, action) with target 0 is repeated in the
-        pattern set (NFQ 2005: x100); 0 switches hint-to-goal off.
+        Repeats of each hint pattern (goal state, action) with target 0 (NFQ 2005: 100);
+        0 switches hint-to-goal off.
     qmin
-        Subtract the minimum target of the pattern set from all targets (seed 000).
+        Subtract the smallest target of the pattern set from all targets (the Qmin heuristic
+        of Riedmiller, Neural RL for Control (lecture slides)).
     reinitialise
-        Draw fresh weights before every iteration instead of continuing from the last ones.
+        Fresh weights before every iteration instead of continuing from the last ones.
     clip_targets
-        Clip targets to [0, failure cost], the range a sigmoid output can represent.
+        Clip targets to [0, failure cost], the range of a sigmoid output.
     init_range
         Initial weights from U[-init_range, init_range] (NFQ 2005: 0.5).
+    hidden_activation
+        ``"sigmoid"`` (NFQ 2005), ``"tanh"``, ``"relu"`` or ``"linear"``.
     q_form
         ``"state_action"``: one network Q(o, a) with the action as an input (NFQ 2005);
-        ``"per_action"``: one network Q(o) with one output per action (NFQ2.0, DQN), fitted
-        only on the output of the action taken.
+        ``"per_action"``: Q(o) with one output per action (NFQ2.0, DQN), each output fitted
+        only on the transitions that took its action.
     double_q
-        Double-Q targets (van Hasselt et al. 2016, for fitted Q iteration): the successor's
-        action is chosen by the current network and valued by the previous iteration's,
-        c + gamma Q_prev(s', argmin_b Q(s', b)), against the overestimation (here: the
-        underestimation of costs) that the minimum over noisy fits brings.
+        Double-Q targets c + gamma Q_prev(s', argmin_b Q(s', b)): the current network picks
+        the successor's action, the previous iteration's values it (van Hasselt et al. 2016).
     average
-        Averaged fitted Q (Averaged-DQN, Anschel, Baram & Shimkin 2017): the targets and the
-        greedy policy use the mean of the last ``average`` fitted networks instead of the last
-        one alone, against the variance of fits from fresh weights (with ``reinitialise`` the
-        greedy policy otherwise changes with every fit's noise). 1 (the default): NFQ 2005.
-        Until ``average`` fits exist, the first fit stands in for the missing ones.
+        Targets and greedy policy use the mean Q of the last ``average`` fits (Averaged-DQN,
+        Anschel, Baram & Shimkin 2017); until that many exist the first stands in. 1: NFQ.
     ensemble
-        An ensemble of fitted Q functions (after Hans & Udluft 2010, "Ensembles of neural
-        networks for robust reinforcement learning", ICMLA, who combine independent NFQ runs):
-        every iteration fits ``ensemble`` networks, each from its own initial weights, to the
-        same pattern set, and the targets of the next iteration and the greedy policy use their
-        mean Q. The mean averages out the part of the fitting error that differs from fit to
-        fit (the initial weights' share), so it does not pass into the next targets; a bias
-        that every fit shares stays. It costs ``ensemble`` fits per iteration; on Table 2, the
-        DC motor and the quadrotor it did not help (docs/benchmarks.md). 1 (the default): NFQ
-        2005. Cannot be combined with ``average`` (which means over successive fits instead).
+        Fit ``ensemble`` networks, each from its own initial weights, to every pattern set;
+        targets and greedy policy use their mean Q (after Hans & Udluft 2010). 1: NFQ. Not
+        combined with ``average``.
     advantage
-        Advantage learning (Baird 1999; Bellemare, Ostrovski, Guez, Thomas & Munos 2016,
-        "Increasing the action gap"), written for costs: every target gains
-        ``advantage * (Q(s, a) - min_b Q(s, b))`` under the current Q (the one the successor
-        values come from), so actions that are not greedy at s cost more and the gap between
-        the greedy action and the others widens, where a fit's error would otherwise blur
-        which is best. The greedy policy of the optimal Q is unchanged. 0 (the default) is
-        plain NFQ; 0 <= advantage < 1. The first iteration, whose Q is the untrained
-        network's, is plain NFQ. Needs every transition's action in the action set.
+        Advantage learning written for costs (Baird 1999; Bellemare et al. 2016): every target
+        gains ``advantage * (Q(s, a) - min_b Q(s, b))`` under the current Q; the first
+        iteration is plain NFQ. 0 <= advantage < 1; 0: NFQ. Needs actions in the action set.
     restarts
-        Fit every network ``restarts`` times, each from its own fresh initial weights, and
-        keep the fit with the least final MSE on the pattern set: the standard guard of
-        neural-network training against a poor local minimum of the fit, chosen by the
-        fit's own error, never by a test. Needs ``reinitialise`` (from kept weights every
-        restart would be the same fit). It costs ``restarts`` fits per network and iteration.
-        On Table 2 it made the successful trials faster and left more trials without a
-        success (docs/benchmarks.md). 1 (the default): NFQ 2005.
+        Fit every network ``restarts`` times from fresh weights and keep the fit with the least
+        final MSE on the pattern set (never chosen by a test). Needs ``reinitialise``. 1: NFQ.
     member_exploration
-        Explore with randomised value functions (Osband, Blundell, Pritzel & Van Roy 2016,
-        "Deep exploration via bootstrapped DQN"; Osband, Van Roy & Wen 2016): every training
-        episode follows the greedy policy of one of the networks whose mean is the policy's Q
-        (an ``ensemble``'s members or the ``average``'d fits), drawn at random per episode,
-        instead of the mean's. The members differ where the data does not pin Q down, so each
-        one's policy tries out a different guess there for a whole episode, which a random
-        action now and then does not. The tested and stored policy stays the mean. Needs
-        ``ensemble`` or ``average`` above 1. On Table 2 (an ensemble of three) it did not let
-        more trials succeed (docs/benchmarks.md).
+        Every training episode follows the greedy policy of one network of the mean (an
+        ``ensemble`` member or an ``average``'d fit), drawn per episode: randomised value
+        functions (Osband et al. 2016, bootstrapped DQN). The tested policy stays the mean.
+        Needs ``ensemble`` or ``average`` above 1.
     path_cost_bound
-        Bound every target by the cost the data actually paid from the transition on
-        (optimality tightening, He, Liu, Schwing & Peng 2017, "Learning to play in a day:
-        faster deep reinforcement learning by optimality tightening", ICLR; written here for
-        costs): for a transition of an episode that ended in a failure or at the goal, the
-        target is min(c + gamma min_b Q(s', b), its discounted path cost, with the failure
-        cost for the failing step as in the targets, :func:`loopfit.learn.returns.path_costs`).
-        Under deterministic dynamics a flown path costs at least the optimal Q, so the bound
-        only removes overestimates, and a cheap path's cost reaches its first state in one
-        iteration instead of one step per iteration. Episodes cut off by the time limit give
-        no bound. Under noise a path's cost is one draw, and the bound is optimistic. Needs
-        complete episodes (consecutive time indices within each).
+        Cap the target of every transition of an episode that ended in a failure or at the
+        goal by the discounted cost that episode paid from there on
+        (:func:`loopfit.learn.returns.path_cost_bounds`; optimality tightening, He et al.
+        2017, written for costs). Exact for deterministic plants, optimistic under noise;
+        needs complete episodes, and truncated ones give no bound.
+
+    What these variants did on the benchmarks: docs/design-notes.md.
     """
 
     hidden: tuple[int, ...] = (5, 5)

@@ -1,30 +1,28 @@
 """NFQCA: Neural Fitted Q Iteration with Continuous Actions (Hafner & Riedmiller 2011).
 
-Hafner, R. & Riedmiller, M. (2011), "Reinforcement learning in feedback control", Machine
-Learning 84: 137-169; seed 000 uses it for the magnetic levitation (5-15-20-1 critic,
-4-15-1 actor) and the double cart-pole. NFQCA keeps NFQ's batch scheme (seed 002 sect. 3.2,
-fig. 2) but learns two networks:
+R. Hafner, M. Riedmiller, "Reinforcement learning in feedback control", Machine Learning 84:
+137-169, 2011; Riedmiller, Neural RL for Control (lecture slides) applies it to the magnetic
+levitation and the double cart-pole. NFQCA keeps NFQ's batch scheme (Riedmiller et al. 2009,
+sect. 3.2, fig. 2) with two networks:
 
 * the critic Q(o, a), an MLP with the continuous plant input as an input and a sigmoid output
   (path costs lie in [0, C-]);
-* the actor pi(o), an MLP whose tanh outputs are mapped affinely onto the box of admissible
-  plant inputs (``task.input_bounds``; a task without one gets the span of its action set).
+* the actor pi(o), an MLP whose tanh outputs are mapped affinely onto the admissible inputs
+  (``task.input_bounds``; without them the span of the action set).
 
-One NFQCA iteration on transitions (s, a, s') with immediate cost c (SPECS.md sect. 1):
+One iteration on transitions (s, a, s') with immediate cost c:
 
-1. critic targets, NFQ's rules with the actor in place of the minimum over actions:
-   failure (s' in S-) -> C-; goal-terminal under TG -> c; otherwise (NoTG steps and time-limit
-   truncations, which are not terminal) -> c + gamma * Q(s', pi(s'));
-2. the critic is fitted to them with the shared full-batch Rprop (:class:`RpropFitter`), inputs
-   normalised from the data as in NFQ;
-3. the actor is fitted with the critic frozen: full-batch Rprop on the parameters of pi to
-   minimise the mean of Q(s, pi(s)) over the batch's states, the gradient flowing through the
-   critic's action input (dQ/da * dpi/dw, Hafner & Riedmiller 2011).
+1. critic targets by NFQ's rules with the actor in place of the minimum over actions:
+   failure -> C-; goal-terminal under TG -> c; otherwise (NoTG steps, truncations)
+   -> c + gamma * Q(s', pi(s'));
+2. the critic is fitted to them by full-batch Rprop (:class:`RpropFitter`), inputs normalised
+   from the data;
+3. the actor is fitted with the critic frozen: full-batch Rprop on pi's parameters minimising
+   the mean of Q(s, pi(s)), the gradient flowing through the critic's action input.
 
-Options as in NFQ: hint-to-goal (patterns (s+, a) with target 0 for hint states and a grid of
-actions across the input bounds), the Qmin heuristic (seed 000) and clipping targets to the
-critic's output range. Exploration adds Gaussian noise to the actor's output and clips it to the
-bounds (seed 000 uses epsilon-greedy 0.15 for the maglev instead).
+Options as in NFQ: hint-to-goal (hint states with a grid of actions across the input bounds),
+Qmin, clipping targets. Exploration: Gaussian noise on the actor's output, clipped to the
+bounds, or uniform random inputs with probability epsilon (the slides' epsilon-greedy 0.15).
 """
 
 from __future__ import annotations
@@ -52,59 +50,47 @@ from loopfit.tasks.base import Task
 
 @dataclass(frozen=True)
 class NFQCAConfig:
-    """Settings of NFQCA; defaults after Hafner & Riedmiller (2011) and seed 000.
+    """Settings of :class:`NFQCA`; defaults after Hafner & Riedmiller 2011.
 
     critic_hidden, actor_hidden
-        Hidden layer sizes of Q(o, a) and pi(o). Seed 000 uses a 5-15-20-1 critic and a 4-15-1
-        actor for the 4-variable maglev; the default (20, 20) for both is a little larger and
-        serves the double cart-pole as well.
+        Hidden layer sizes of Q(o, a) and pi(o); (20, 20) each. (The slides use a 5-15-20-1
+        critic and a 4-15-1 actor on the maglev.)
     hidden_activation
-        Activation of the hidden units of both networks (SPECS.md sect. 1: sigmoid).
+        Activation of the hidden units of both networks (sigmoid, as in NFQ).
     critic_rprop, actor_rprop
-        Full-batch Rprop settings (CLS^2 n++ defaults) and epochs per iteration for the critic
-        (300, as NFQ) and for the actor.
+        Full-batch Rprop settings and epochs per iteration: 300 for the critic, 100 for the
+        actor.
     hint_to_goal_repeat
-        How often each hint pattern (hint state, action) with target 0 is repeated (NFQ 2005:
-        x100); 0 switches hint-to-goal off (the default: the tanh^2 cost of the continuous
-        tasks is zero only at the set-point).
+        Repeats of each hint pattern with target 0 (NFQ 2005: 100); 0, the default, switches
+        hint-to-goal off (a tanh^2 cost is zero only at the set-point).
     hint_actions
-        Hint actions per input dimension, spread evenly over the input bounds (end points
-        included); with m inputs the hint actions are the grid of ``hint_actions ** m`` points.
+        Hint actions per input dimension, evenly over the input bounds with the end points;
+        ``hint_actions ** m`` grid points for m inputs.
     qmin
-        Subtract the minimum target of the pattern set from all targets (seed 000's Qmin
-        heuristic against the drift of the Q values under NoTG).
+        Subtract the smallest target of the pattern set from all targets (Qmin, against the
+        drift of Q under NoTG).
     clip_targets
-        Clip targets to [0, failure cost], the range a sigmoid output can represent.
+        Clip targets to [0, failure cost], the range of a sigmoid output.
     init_range
         Initial weights of both networks from U[-init_range, init_range] (NFQ 2005: 0.5).
     saturation_penalty, saturation_limit
-        Guard against a saturated actor (ours, not in Hafner & Riedmiller 2011): the actor's
-        loss gets ``saturation_penalty`` * mean(max(abs(z) - artanh(saturation_limit), 0)^2)
-        over its output pre-activations z, so that abs(tanh(z)) stays near
-        ``saturation_limit`` or below. Without it, full-batch Rprop (step sizes up to 50) can
-        drive the output so deep into saturation that tanh'(z) rounds to 0 in float32 and the
-        actor never moves again (seen on a 1-D integrator: one seed in four stuck at one input
-        bound everywhere). The limit 0.99 leaves 99.5 % of the input range reachable; 0 turns
-        the penalty off.
+        The actor's loss gains ``saturation_penalty * mean(max(abs(z) - artanh(limit), 0)^2)``
+        over its output pre-activations z, keeping abs(tanh(z)) near ``saturation_limit``
+        (0.99: 99.5 % of the input range reachable) or below; 0 turns it off. loopfit's
+        addition, not in Hafner & Riedmiller 2011.
     exploration
-        Default exploration strength of :meth:`NFQCA.exploring_controller`: the standard
-        deviation of the Gaussian noise on the actor output as a fraction of the half-range
-        (high - low) / 2 of the input bounds; 0 is greedy.
-    reinitialise
-        Draw fresh critic weights before every critic fit (NFQ's ``reinitialise``). With kept
-        weights full-batch Rprop (step sizes up to 50) grows the critic's weights iteration
-        after iteration (to ~1e5 after 100 iterations on ``cartpole-balance``), its sigmoid
-        units saturate and Q(o, a) turns into a staircase whose action gradient is zero almost
-        everywhere, so the actor stops improving. The actor is kept either way: it is the
-        policy being improved, and its fit starts from the current one. Offline, on Table 1's
-        random pole episodes, fresh critic weights turned 0 of 20 successful final policies
-        into 15 of 20 (docs/benchmarks.md); the default stays False, the setting of the
-        recorded online benchmarks.
+        Default exploration of :meth:`NFQCA.exploring_controller`: the Gaussian noise's
+        standard deviation as a fraction of the input half-range (high - low) / 2, or the
+        probability of a uniform input; 0 is greedy.
     exploration_noise
-        ``"gaussian"`` (noise on the policy output, as above) or ``"uniform"``: with probability
-        ``exploration`` the input of a cycle is drawn uniformly from the bounds instead of the
-        policy's (the epsilon-greedy exploration of seed 000's maglev and double cart-pole
-        setups, epsilon 0.15 there).
+        ``"gaussian"`` (noise on the policy output) or ``"uniform"`` (with probability
+        ``exploration`` a uniform input from the bounds: the slides' epsilon-greedy, 0.15).
+    reinitialise
+        Fresh critic weights before every critic fit (NFQ's ``reinitialise``); the actor is
+        always kept, its fit starts from the current policy. Off by default (the setting of the
+        recorded online benchmarks); on is the setting for offline fitting.
+
+    Why the saturation guard and fresh critic weights: docs/design-notes.md.
     """
 
     critic_hidden: tuple[int, ...] = (20, 20)
@@ -324,7 +310,7 @@ class GaussianExploration(Controller):
 
 class UniformExploration(Controller):
     """With probability ``epsilon`` per episode and cycle a uniform input in the bounds, else
-    the policy's (epsilon-greedy for a continuous policy, seed 000)."""
+    the policy's: epsilon-greedy for a continuous policy, as in the lecture slides."""
 
     def __init__(self, policy: PolicyController, epsilon: float, rng: np.random.Generator) -> None:
         if not 0.0 <= epsilon <= 1.0:

@@ -1,17 +1,17 @@
 """Exploration noise for continuous-action online learners, batched over running episodes.
 
-DDPG (Lillicrap et al. 2016, sect. 3 and 7; seed 001 sect. 3.3.1) explores by adding a noise
-process N to the actor's output, a_t = mu(s_t) + N_t. Two processes are offered:
+DDPG (Lillicrap et al. 2016, sect. 3 and 7; the quadrotor altitude thesis, sect. 3.3.1) explores by
+adding a noise process N to the actor's output, a_t = mu(s_t) + N_t. Two processes are offered:
 
 * :class:`OrnsteinUhlenbeckNoise`, temporally correlated noise (Uhlenbeck & Ornstein 1930),
   discretised with the Euler-Maruyama step of the control cycle dt:
 
       x_{k+1} = x_k + theta (mu - x_k) dt + sigma sqrt(dt) eps_k,   eps_k ~ N(0, 1).
 
-  It reverts to ``mu`` with time constant 1 / theta (seconds when dt is in seconds) and has
-  the stationary variance sigma^2 / (2 theta) in continuous time (sigma^2 / (theta (2 - theta
-  dt)) exactly for the discrete recursion). Lillicrap et al. and seed 001 use theta 0.15,
-  sigma 0.2 (dt 0.05 s on the pendulum): a stationary standard deviation of 0.37.
+  It reverts to ``mu`` with time constant 1 / theta (seconds when dt is in seconds) and has the
+  stationary variance sigma^2 / (2 theta) in continuous time (sigma^2 / (theta (2 - theta dt))
+  exactly for the discrete recursion). Lillicrap et al. and the thesis use theta
+  0.15, sigma 0.2 (dt 0.05 s on the pendulum): a stationary standard deviation of 0.37.
 * :class:`GaussianNoise`, independent N(mu, sigma^2) per cycle (what NFQCA and later work such
   as TD3 use).
 
@@ -152,8 +152,8 @@ class NoiseConfig:
     theta
         OU mean reversion rate in 1/s (Lillicrap et al. 2016: 0.15); unused by Gaussian noise.
     dt
-        OU time step in s; ``None`` takes the task's control cycle (seed 001: 0.05 s, the
-        pendulum's). Unused by Gaussian noise.
+        OU time step in s; ``None`` takes the task's control cycle (the thesis:
+        0.05 s, the pendulum's). Unused by Gaussian noise.
     mu
         Mean the process reverts to (0: unbiased exploration).
     """

@@ -1,23 +1,24 @@
-"""Tuning controller gains: seed 001's genetic algorithm, and a multi-objective variant.
+"""Tuning controller gains: the genetic algorithm of the quadrotor altitude thesis, and a
+multi-objective variant.
 
-The genetic algorithm of seed 001 sect. 4.3.2 (after its refs. [42], [43]): a population of 50
-gain vectors over 60 generations; each child is made from a parent picked by tournament, with
-probability 0.6 a *single arithmetic recombination* with a second parent (one randomly chosen
-gene becomes the mean of the parents' genes, Eiben & Smith 2015 sect. 4.4.2) and with
-probability 0.4 a *mutation* adding N(0, 0.05) to one randomly chosen gene; the best 5 % (3 of
-50, rounded up) pass unchanged to the next generation (elitism). Fitness is minimised. The
-seed does not name its parent selection; a tournament of 3 is our choice.
+The genetic algorithm of the thesis, sect. 4.3.2 (after its refs. [42], [43]): a
+population of 50 gain vectors over 60 generations; each child is made from a parent picked by
+tournament, with probability 0.6 a *single arithmetic recombination* with a second parent (one
+randomly chosen gene becomes the mean of the parents' genes, Eiben & Smith 2015 sect. 4.4.2) and
+with probability 0.4 a *mutation* adding N(0, 0.05) to one randomly chosen gene; the best 5 % (3 of
+50, rounded up) pass unchanged to the next generation (elitism). Fitness is minimised. The thesis
+does not name its parent selection; a tournament of 3 is our choice.
 
 Genes are gains divided by a per-gene ``scale``, so that sigma 0.05 means the same for a gain
-near 1 (seed 001's normalised PID) and for one near 100 (a PID that outputs pwm directly).
+near 1 (the thesis's normalised PID) and for one near 100 (a PID that outputs pwm directly).
 
 :func:`pid_fitness` evaluates a whole population in one batched closed-loop run (per-episode
-PID gains), with the seed's fitness: the mean squared error of one variable over all cycles of
+PID gains), with the thesis's fitness: the mean squared error of one variable over all cycles of
 all evaluation cases; after a failure the failed state's error is held for the rest of the
 episode, so failing early is never cheap.
 
 :func:`tune_pid_pareto` trades settling time, overshoot and steady-state error with Optuna's
-NSGA-II sampler (seed 001's future work) instead of a hand-written NSGA-II.
+NSGA-II sampler (the thesis's future work) instead of a hand-written NSGA-II.
 """
 
 from __future__ import annotations
@@ -39,7 +40,8 @@ Fitness = Callable[[np.ndarray], np.ndarray]
 
 @dataclass(frozen=True)
 class GAConfig:
-    """Seed 001 sect. 4.3.2 defaults."""
+    """Settings of the genetic algorithm; defaults from the thesis, sect.
+    4.3.2."""
 
     population: int = 50
     generations: int = 60
@@ -130,7 +132,7 @@ def pid_fitness(
     variable: str,
     target: float = 0.0,
 ) -> Fitness:
-    """Seed 001's fitness: mean squared error of ``variable`` over the evaluation cases.
+    """The thesis's fitness: mean squared error of ``variable`` over the evaluation cases.
 
     All genomes x all ``starts`` run as one batch of P * S episodes of ``cycles`` cycles.
     """

@@ -1,18 +1,18 @@
 """Neural fitted policy iteration (NFPI): evaluate the current policy, improve it greedily.
 
-Seed 002 sect. 3.2.3. One NFPI iteration is one pass through the outer loop of fig. 2: the
-experience is complete trajectories of the current policy pi_k; every visited state s gets its
-Monte-Carlo path cost (eq. 6) as target, a value network J^pi_k is fitted to them by full-batch
+Riedmiller et al. 2009, sect. 3.2.3. One NFPI iteration is one pass through the outer loop of fig.
+2: the experience is complete trajectories of the current policy pi_k; every visited state s gets
+its Monte-Carlo path cost (eq. 6) as target, a value network J^pi_k is fitted to them by full-batch
 Rprop, and the next policy pi_{k+1} is greedy on J^pi_k through the model (eq. 7, the one-step
-look-ahead of :mod:`loopfit.learn.lookahead`). The experience then has to be collected anew:
-"the experience collected is only useful for evaluating the corresponding policy".
+look-ahead of :mod:`loopfit.learn.lookahead`). The experience then has to be collected anew: "the
+experience collected is only useful for evaluating the corresponding policy".
 
 Path costs (``mode="model"``). For an episode s_0, ..., s_T with immediate costs c_0..c_{T-1}
 and a visited state s_t:
 
 * ended in S- (failure at the last transition):  J(s_t) = sum_{j=t}^{T-2} gamma^(j-t) c_j
   + gamma^(T-1-t) C-. The failing transition's target is C- itself, as in NFQ and in the
-  look-ahead (SPECS.md sect. 1; case study I: "failure states ... are associated with maximal
+  look-ahead (case study I: "failure states ... are associated with maximal
   costs of 1.0");
 * ended in S+ under TG (goal-terminal):           J(s_t) = sum_{j=t}^{T-1} gamma^(j-t) c_j;
 * ended by the time limit (truncated), or cut off with neither flag: neither success nor
@@ -77,8 +77,9 @@ class NFPIConfig(ValueNetworkConfig):
     """Settings of NFPI (the network settings are :class:`ValueNetworkConfig`'s).
 
     mode
-        ``"model"``: Monte-Carlo evaluation of the recorded episodes and look-ahead with the
-        model (seed 002 sect. 3.2.3, case study I); ``"rollouts"``: Q by simulated rollouts.
+        ``"model"``: Monte-Carlo evaluation of the recorded episodes and look-ahead with the model
+        (Riedmiller et al. 2009, sect. 3.2.3, case study I); ``"rollouts"``: Q by simulated
+        rollouts.
     evaluation
         Which recorded episodes ``"model"`` evaluates: ``"since_last"``, ``"recent"`` or
         ``"all"`` (see the module docstring).
@@ -228,9 +229,9 @@ class NFPI(LookAheadLearner):
     def iterate(self, transitions: Transitions, n: int = 1) -> float:
         """Evaluate the current policy and improve it; returns the last fit's final MSE.
 
-        ``mode="model"``: the current policy's episodes are evaluated once and the value
-        network is fitted to their path costs ``n`` times (the inner loop is meaningless for
-        Monte-Carlo targets, seed 002 sect. 3.2.3; only bootstrapped tails change); then the
+        ``mode="model"``: the current policy's episodes are evaluated once and the value network is
+        fitted to their path costs ``n`` times (the inner loop is meaningless for Monte-Carlo
+        targets, Riedmiller et al. 2009, sect. 3.2.3; only bootstrapped tails change); then the
         episode mark moves past them. ``mode="rollouts"``: ``n`` complete policy iterations.
 
         When every episode to evaluate is left out (all truncated, ``truncated="exclude"``:

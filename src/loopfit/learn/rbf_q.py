@@ -1,6 +1,7 @@
-"""Q-learning with a linear Q on random Fourier (RBF) features (seed 004 sect. 3.3, appendix).
+"""Q-learning with a linear Q on random Fourier (RBF) features (Ali, cart-pole dissertation, sect.
+3.3, appendix).
 
-Seed 004's "Q-learning with value function approximation" for the cart-pole: scikit-learn's
+The dissertation's "Q-learning with value function approximation" for the cart-pole: scikit-learn's
 ``RBFSampler`` (its defaults: 100 components, kernel gamma 1.0) fitted on states of random-policy
 episodes, a linear model on its features with zero initial weights, epsilon-greedy exploration
 with epsilon 0.1, and one semi-gradient TD(0) step per control cycle with step size
@@ -17,19 +18,18 @@ The feature map of an observation o (d,) is
 where W and b are the ``random_weights_`` and ``random_offset_`` of K fitted RBFSamplers of n
 components each, side by side. Each sampler alone gives sqrt(2 / n) cos(.), scikit-learn's
 transform; the extra 1 / sqrt(K) keeps |phi|^2 near 1 whatever K, so the learning rate is the
-fraction of the TD error corrected per step as in the seed (with one sampler, phi is exactly
+fraction of the TD error corrected per step as in the dissertation (with one sampler, phi is exactly
 ``RBFSampler.transform``). The map is evaluated from the fitted arrays with numpy rather than
-through ``transform``: scikit-learn's input validation costs ~0.3 ms a call, 40 times the
-arithmetic, and the map runs twice every control cycle. The random weights are drawn by
+through ``transform``, whose input validation costs ~0.3 ms a call. The random weights are drawn by
 scikit-learn; the arrays are stored in the run directory, so the greedy controller is rebuilt
 from the file alone (no pickle).
 
-Q holds expected discounted cost (DESIGN.md): Q(o, a_k) = w_k . phi(o) with one weight vector
-per action (seed 004 feeds the action into the sampler instead: (s, a) features and one weight
-vector), and the greedy action is argmin_k. The TD(0) target of a cycle (o, a, c, o') is the
-NFQ family's (:func:`loopfit.learn.base.bootstrapped_targets`): C- (``task.failure_cost``) on
-failure, c on reaching the goal under TG, c + gamma min_b Q(o', b) otherwise, truncation at the
-time limit included. The step is w_a <- w_a + alpha (target - w_a . phi(o)) phi(o).
+Q holds expected discounted cost: Q(o, a_k) = w_k . phi(o) with one weight vector per
+action (the dissertation feeds the action into the sampler instead: (s, a) features and
+one weight vector), and the greedy action is argmin_k. The TD(0) target of a cycle (o, a, c, o') is
+the NFQ family's (:func:`loopfit.learn.base.bootstrapped_targets`): C- (``task.failure_cost``) on
+failure, c on reaching the goal under TG, c + gamma min_b Q(o', b) otherwise, truncation at the time
+limit included. The step is w_a <- w_a + alpha (target - w_a . phi(o)) phi(o).
 """
 
 from __future__ import annotations
@@ -55,25 +55,21 @@ MODEL_KIND = "rbf-q"
 
 @dataclass(frozen=True)
 class RBFQConfig:
-    """Settings of Q-learning on RBF features; defaults follow seed 004's code.
+    """Settings of Q-learning on RBF features; defaults follow the code of the dissertation.
 
     n_components
-        Random Fourier components per sampler (seed 004: RBFSampler's default 100).
+        Random Fourier components per sampler (the dissertation: RBFSampler's default 100).
     kernel_gammas
         The RBF kernel's gamma, exp(-gamma |z - z'|^2), of each sampler (on standardised
         observations when ``scale_inputs``); several give concatenated samplers of different
         widths, e.g. (5.0, 2.0, 1.0, 0.5) as in the scikit-learn mountain-car example.
     scale_inputs
-        Standardise observations with a StandardScaler fitted on the same states as the
-        samplers. Off by default, as in seed 004: on the cart-pole the random-policy states
-        barely spread (CartPole-v0's starts lie within +-0.05), so standardised features
-        resolve a small region finely and the states a balancing policy reaches coarsely;
-        greedy episode length after 300-500 episodes, seed 0, was 51 standardised and 180
-        raw on CartPole-v0, 180 (500 episodes) and 200 (300) on ``cartpole-balance``.
+        Standardise observations with a StandardScaler fitted on the same states as the samplers.
+        Off by default, as in the dissertation (why: docs/design-notes.md).
     fit_episodes
-        Random-policy episodes from the task's training starts whose visited states the scaler
-        and samplers are fitted on (seed 004: 10000 episodes of CartPole-v0; 100 give ~2000
-        states on the cart-pole, enough for a mean and a standard deviation).
+        Random-policy episodes from the task's training starts whose visited states the scaler and
+        samplers are fitted on (the dissertation: 10000 episodes of CartPole-v0; 100 give ~2000
+        states on the cart-pole).
     fit_low, fit_high
         Instead, draw ``fit_samples`` observations uniformly from this box (one bound per
         observation component); empty: the random-policy states.
@@ -81,11 +77,12 @@ class RBFQConfig:
         Observations drawn from the box.
     learning_rate
         Step size alpha of the TD update by episode: a number or a schedule
-        (:mod:`loopfit.learn.schedules`; seed 004: 0.1).
+        (:mod:`loopfit.learn.schedules`; the dissertation: 0.1).
     epsilon
-        Probability of a random action by episode, a number or a schedule (seed 004: 0.1).
+        Probability of a random action by episode, a number or a schedule (the
+        dissertation: 0.1).
     gamma
-        Discount; ``None`` takes the task's (seed 004's code: 0.99).
+        Discount; ``None`` takes the task's (the dissertation's code: 0.99).
     """
 
     n_components: int = 100
@@ -219,12 +216,12 @@ class RBFQController(DiscreteController):
 class RBFQLearning(OnlineLearner):
     """Semi-gradient Q-learning, TD(0), on RBF features (module doc).
 
-    The scaler and samplers are fitted at construction (on random-policy states or a box, drawn
-    from Generators seeded by ``seed``); the weights start at 0. :meth:`observe` takes one TD
-    step per control cycle; the rows of a batched cycle (several episodes run together) take
-    it together, their errors all computed with the weights before the cycle (with one episode
-    per round, the seed's sequential update). :meth:`iterate` only counts the round's episodes
-    for the schedules and returns the mean squared TD error of the round.
+    The scaler and samplers are fitted at construction (on random-policy states or a box, drawn from
+    Generators seeded by ``seed``); the weights start at 0. :meth:`observe` takes one TD step per
+    control cycle; the rows of a batched cycle (several episodes run together) take it together,
+    their errors all computed with the weights before the cycle (with one episode per round, the
+    dissertation's sequential update). :meth:`iterate` only counts the round's episodes for the
+    schedules and returns the mean squared TD error of the round.
 
     Exploration is epsilon-greedy with the ``epsilon`` schedule at the current episode count;
     ``exploring_controller`` ignores its ``exploration`` argument (``LearnConfig.epsilon``).

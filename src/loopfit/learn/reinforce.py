@@ -1,13 +1,13 @@
 """REINFORCE (Williams 1992): a softmax policy network trained by Monte-Carlo policy gradients.
 
-The baseline of seed 001 sect. 3.2 (Algorithm 4, CartPole-v0): a 4-10-2-2 network with ReLU
-hidden units and a softmax over the two actions, learning rate 0.01, discount 0.95, 2000
-episodes, with and without normalising the returns (eq. 3.7), and no training on successful
-episodes (those that reach the 200-step limit: with a constant reward per step they cannot be
-told apart from failing ones, and "if you train on successful episodes you will effectively
-unlearn the sought after behaviour").
+The baseline of the quadrotor altitude thesis, sect. 3.2 (Algorithm 4, CartPole-v0): a 4-10-2-2
+network with ReLU hidden units and a softmax over the two actions, learning rate 0.01, discount
+0.95, 2000 episodes, with and without normalising the returns (eq. 3.7), and no training on
+successful episodes (those that reach the 200-step limit: with a constant reward per step they
+cannot be told apart from failing ones, and "if you train on successful episodes you will
+effectively unlearn the sought after behaviour").
 
-In loopfit's convention (DESIGN.md) the policy *minimises* the expected discounted cost. For
+In loopfit's convention the policy *minimises* the expected discounted cost. For
 an episode s_0, a_0, c_0, ..., s_{T-1}, a_{T-1}, c_{T-1} the cost-to-go is
 
     G_t = sum_{k=t}^{T-1} gamma^(k-t) c'_k,   c'_k = C- (task.failure_cost) if s_{k+1} in S-,
@@ -19,16 +19,16 @@ bootstrapped tail (Monte Carlo). The loss minimised over a round's episodes is
 
     L(theta) = sum_t G_t log pi(a_t | s_t, theta),
 
-the negative of seed 001's eq. 3.5 with rewards turned into costs: its gradient descent makes
-actions followed by high cost less likely. With ``normalise_returns`` the G_t of all steps of
-the round's trained episodes are replaced by (G_t - mean) / std (seed 001 eq. 3.7), which turns
-a failing episode's late steps into "worse than average" and its early steps into "better".
-The gamma^t factor of eq. 3.6 is left out, as in common implementations: for an avoidance task
-it would weight every step of a failing episode by the same gamma^(T-1).
+the negative of the thesis's eq. 3.5 with rewards turned into costs: its gradient descent makes
+actions followed by high cost less likely. With ``normalise_returns`` the G_t of all steps of the
+round's trained episodes are replaced by (G_t - mean) / std (the thesis, eq.
+3.7), which turns a failing episode's late steps into "worse than average" and its early steps into
+"better". The gamma^t factor of eq. 3.6 is left out, as in common implementations: for an avoidance
+task it would weight every step of a failing episode by the same gamma^(T-1).
 
-The network is a :class:`~loopfit.learn.network.MLP` with linear outputs (the logits), stored
-as every other network (``network.safetensors``), trained on raw (unscaled) observations as in
-seed 001, with Adam (or plain SGD, eq. 3.6) on a leaf copy of its flat parameters.
+The network is a :class:`~loopfit.learn.network.MLP` with linear outputs (the logits), stored as
+every other network (``network.safetensors``), trained on raw (unscaled) observations as in the
+thesis, with Adam (or plain SGD, eq. 3.6) on a leaf copy of its flat parameters.
 """
 
 from __future__ import annotations
@@ -50,29 +50,29 @@ from loopfit.tasks.base import Task
 
 @dataclass(frozen=True)
 class REINFORCEConfig:
-    """Settings of REINFORCE; defaults follow seed 001 sect. 3.2.3.
+    """Settings of REINFORCE; defaults follow the thesis, sect. 3.2.3.
 
     hidden, hidden_activation
-        Hidden layer sizes and activation: (10, 2) ReLU gives seed 001's 4-10-2-2 network on
+        Hidden layer sizes and activation: (10, 2) ReLU gives the thesis's 4-10-2-2 network on
         the cart-pole (the outputs are one logit per action; the softmax makes them
         probabilities).
     init_range, zero_biases
         Initial weights from U[-init_range, init_range]; biases from the same or, with
-        ``zero_biases``, 0 (as Keras and TensorFlow start them). Random biases can leave both
-        ReLU units of the 2-unit layer dead for every state from the start, and the policy
-        then never depends on the state (seed 0 on CartPole-v0 did so for 500 episodes).
+        ``zero_biases``, 0 (as Keras and TensorFlow start them), so that the 2-unit ReLU layer
+        does not start dead for every state.
     learning_rate
-        Step size of the optimiser (seed 001: alpha = 0.01).
+        Step size of the optimiser (the thesis: alpha = 0.01).
     optimiser
-        ``"adam"`` (torch.optim.Adam) or ``"sgd"`` (plain gradient descent, seed 001 eq. 3.6).
+        ``"adam"`` (torch.optim.Adam) or ``"sgd"`` (plain gradient descent, the thesis, eq. 3.6).
     normalise_returns
         Normalise the costs-to-go of each round's trained steps to zero mean and unit standard
-        deviation (seed 001 eq. 3.7; the red curve of its fig. 3.5).
+        deviation (the thesis, eq. 3.7; the red curve of its fig. 3.5).
     skip_successful
-        Do not train on an episode that ran the full training length without failure
-        (seed 001 sect. 3.2.3). Episodes ending at the goal (TG) are trained on.
+        Do not train on an episode that ran the full training length without failure (the thesis,
+        sect. 3.2.3). Episodes ending at the goal (TG) are trained on.
     gamma
-        Discount of the costs-to-go; ``None`` takes the task's (seed 001: 0.95).
+        Discount of the costs-to-go; ``None`` takes the task's (the thesis:
+        0.95).
     """
 
     hidden: tuple[int, ...] = (10, 2)
@@ -164,7 +164,7 @@ class REINFORCE(OnlineLearner):
     :meth:`observe` only notes which episodes ran; :meth:`iterate` takes those episodes (all
     of them whole) from the stored transitions, drops the successful ones if so configured,
     and takes ``n`` optimiser steps on their loss (``LearnConfig.iterations_per_episode``;
-    1 is seed 001's one update per episode). Called without :meth:`observe` (on stored data)
+    1 is the thesis's one update per episode). Called without :meth:`observe` (on stored data)
     it trains on the episodes after the last one it trained on.
 
     Exploration is the policy's own sampling: ``exploring_controller`` ignores its

@@ -1,7 +1,7 @@
 """Observed path costs of recorded episodes: the Monte-Carlo returns of every visited state.
 
 Shared by neural fitted policy iteration (:mod:`loopfit.learn.policy_iteration`, which
-evaluates its policy by them, seed 002 sect. 3.2.3) and NFQ's path-cost bound
+evaluates its policy by them, Riedmiller et al. 2009, sect. 3.2.3) and NFQ's path-cost bound
 (:attr:`loopfit.learn.nfq.NFQConfig.path_cost_bound`). The rules for an episode's last
 transition (failure, goal-terminal, cut off) are those of the policy-iteration module's
 docstring.

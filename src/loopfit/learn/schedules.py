@@ -1,12 +1,12 @@
 """Schedules for exploration rates and learning rates of the online learners, by episode.
 
-``ConstantSchedule`` (seed 001's Taxi epsilon 0.1 or 0.2), ``ExponentialSchedule``
-v(t) = max(floor, start e^(-t / T)) (seed 001: 0.2 e^(-t/5000)) and ``LogSchedule``
-v(t) = max(floor, min(1, 1 - log10((t + 1) / decay))) (seed 004's cart-pole code, appendix I:
-``get_epsilon`` / ``get_learning_rate`` with decay 25 and floor 0.1). ``t`` counts episodes
-from 0. All are frozen dataclasses whose ``kind`` field names them, so that
-``dataclasses.asdict`` of a learner's settings writes them to YAML as
-``{"kind": "exponential", "start": 0.2, "time_constant": 5000, "floor": 0.0}`` and
+``ConstantSchedule`` (the Taxi epsilon 0.1 or 0.2 of the quadrotor altitude thesis),
+``ExponentialSchedule`` v(t) = max(floor, start e^(-t / T)) (the thesis: 0.2
+e^(-t/5000)) and ``LogSchedule`` v(t) = max(floor, min(1, 1 - log10((t + 1) / decay))) (the
+cart-pole code of Ali, cart-pole dissertation, appendix I: ``get_epsilon`` / ``get_learning_rate``
+with decay 25 and floor 0.1). ``t`` counts episodes from 0. All are frozen dataclasses whose
+``kind`` field names them, so that ``dataclasses.asdict`` of a learner's settings writes them to
+YAML as ``{"kind": "exponential", "start": 0.2, "time_constant": 5000, "floor": 0.0}`` and
 :func:`make_schedule` reads them back.
 """
 
@@ -54,7 +54,7 @@ class ExponentialSchedule:
 
 @dataclass(frozen=True)
 class LogSchedule:
-    """v(t) = max(floor, min(1, 1 - log10((t + 1) / decay))) (seed 004, appendix I)."""
+    """v(t) = max(floor, min(1, 1 - log10((t + 1) / decay))) (Ali, cart-pole dissertation)."""
 
     decay: float = 25.0
     floor: float = 0.1

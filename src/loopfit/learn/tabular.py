@@ -1,32 +1,33 @@
-"""Tabular Q-learning and SARSA on discretised observations (seed 004 sect. 3.1-3.2, seed 001 3.1).
+"""Tabular Q-learning and SARSA on discretised observations (Ali, cart-pole dissertation, sect.
+3.1-3.2, the quadrotor altitude thesis, sect. 3.1).
 
-The online baselines of the seeds: a table Q(cell, action) over the cells of a
-:class:`~loopfit.learn.discretise.StateDiscretiser`, updated after every control cycle of the
-exploring episodes (:meth:`TabularLearner.observe`) by
+The online baselines of the thesis and Ali's dissertation: a table Q(cell,
+action) over the cells of a :class:`~loopfit.learn.discretise.StateDiscretiser`, updated after every
+control cycle of the exploring episodes (:meth:`TabularLearner.observe`) by
 
     Q(s, a) <- Q(s, a) + alpha (target - Q(s, a))
 
-In loopfit's convention Q holds the expected discounted *cost* (seed 004 and seed 001 write
+In loopfit's convention Q holds the expected discounted *cost* (both works write
 rewards and maximise; here the greedy action is the argmin). For a cycle (s, a, c, s'):
 
 * s' a failure (S-):               target = C- (``task.failure_cost``)
 * s' goal-terminal (TG):            target = c
 * otherwise (and at the time limit): target = c + gamma V(s'), with
-  V(s') = min_b Q(s', b) for Q-learning (off-policy, seed 004 eq. 3.2) and
+  V(s') = min_b Q(s', b) for Q-learning (off-policy, the dissertation, eq. 3.2) and
   V(s') = Q(s', a') for SARSA, a' the action taken next in that episode (on-policy, eq. 3.1).
 
 A truncated episode bootstraps through the time limit: it is not terminal. s is the cell of
 the observation the controller acted on, s' that of the successor's noise-free observation
 (what :class:`~loopfit.loop.Step` carries).
 
-Settings (:class:`TabularConfig`): the discretiser (seed 004's cart-pole buckets and bounds by
-default; one-hot cells for a Gymnasium Discrete observation such as ``gym/Taxi``), the
-learning rate alpha and the exploration rate epsilon as schedules of the episode count
-(:mod:`loopfit.learn.schedules`; seed 004's log schedule with decay 25 and floor 0.1 for both
-by default), the initial Q value, and gamma (``None``: the task's). Seed 001's Taxi runs are
-``alpha=0.1, epsilon=0.1`` (or 0.2, or ``{"kind": "exponential", "start": 0.2,
-"time_constant": 5000}``), ``gamma=0.6``, 10,000 episodes; seed 004's cart-pole runs use
-alpha 0.1 (Q-learning code) or the log schedule (SARSA code), gamma 0.98, 1500 episodes.
+Settings (:class:`TabularConfig`): the discretiser (the dissertation's cart-pole buckets and bounds
+by default; one-hot cells for a Gymnasium Discrete observation such as ``gym/Taxi``), the learning
+rate alpha and the exploration rate epsilon as schedules of the episode count
+(:mod:`loopfit.learn.schedules`; the dissertation's log schedule with decay 25 and floor 0.1 for
+both by default), the initial Q value, and gamma (``None``: the task's). The thesis's Taxi runs are
+``alpha=0.1, epsilon=0.1`` (or 0.2, or ``{"kind": "exponential", "start": 0.2, "time_constant":
+5000}``), ``gamma=0.6``, 10,000 episodes; the dissertation's cart-pole runs use alpha 0.1
+(Q-learning code) or the log schedule (SARSA code), gamma 0.98, 1500 episodes.
 
 Batches: the experiment loop may run several episodes at once (``episodes_per_round``). A
 cycle's B' rows then update the table together: each (cell, action) pair moves by alpha times
@@ -55,15 +56,15 @@ from loopfit.learn.schedules import LogSchedule, Schedule, make_schedule
 from loopfit.loop import Step
 from loopfit.tasks.base import Task
 
-#: seed 004: buckets of (x, x_dot, theta, theta_dot) as its sect. 3.2.2 states them (3 for
-#: theta_dot, x and x_dot, 6 for theta); its appendix code's (3, 3, 3, 6) gives theta_dot the 6
-#: buckets and theta 3, and learns far worse here (docstring of TabularConfig)
+#: buckets of (x, x_dot, theta, theta_dot) as the dissertation, sect. 3.2.2 states
+#: them (3 for theta_dot, x and x_dot, 6 for theta); its appendix code's (3, 3, 3, 6) gives
+#: theta_dot the 6 buckets and theta 3 (docs/design-notes.md)
 SEED004_BUCKETS = (3, 3, 6, 3)
-#: seed 004 (appendix I): bounds in m, m/s, rad, rad/s; x and theta are CartPole-v0's
-#: observation space (twice the failure limits), x_dot and theta_dot its Q-learning code's
+#: bounds in m, m/s, rad, rad/s (the dissertation's appendix I): x and theta from CartPole-v0's
+#: observation space (twice the failure limits), x_dot and theta_dot from its Q-learning code
 SEED004_LOWER = (-4.8, -0.5, -math.radians(24.0), -math.radians(50.0))
 SEED004_UPPER = (4.8, 0.5, math.radians(24.0), math.radians(50.0))
-#: seed 004's get_learning_rate / get_epsilon: max(0.1, min(1, 1 - log10((t + 1) / 25)))
+#: alpha and epsilon of the dissertation's code: max(0.1, min(1, 1 - log10((t + 1) / 25)))
 SEED004_SCHEDULE = LogSchedule(25.0, 0.1)
 
 
@@ -77,23 +78,21 @@ class TabularConfig:
         ``buckets``, ``lower`` and ``upper``; ``"edges"`` uses ``edges``; ``"onehot"`` the
         argmax of the observation (see :mod:`loopfit.learn.discretise`).
     buckets, lower, upper
-        Buckets per observation variable (1: leave it out) and their bounds in the variable's
-        units. Defaults: seed 004's cart-pole, (3, 3, 6, 3) buckets over x in +-4.8 m, x_dot
-        in +-0.5 m/s, theta in +-24 deg, theta_dot in +-50 deg/s (its Q-learning code; its
-        SARSA code has theta_dot's upper bound divided by 1.1). The buckets follow seed 004's
-        text (sect. 3.2.2: 6 for theta, 3 for the others); its appendix code writes (3, 3, 3, 6)
-        in the observation order (x, x_dot, theta, theta_dot), i.e. 6 for theta_dot. On
-        ``cartpole-balance`` (gamma 0.98, 300 episodes in rounds of 10) the greedy policy
-        with (3, 3, 6, 3) balanced 1000 of the 1000 test starts for 200 cycles (Q-learning,
-        seeds 0-2) and 999-1000 (SARSA), with (3, 3, 3, 6) 0-317 (seeds 0-1).
+        Buckets per observation variable (1: leave it out) and their bounds in the variable's units.
+        Defaults: the cart-pole of the dissertation, (3, 3, 6, 3) buckets over x in +-4.8
+        m, x_dot in +-0.5 m/s, theta in +-24 deg, theta_dot in +-50 deg/s (its Q-learning code; its
+        SARSA code has theta_dot's upper bound divided by 1.1). The buckets follow the
+        dissertation's text (sect. 3.2.2: 6 for theta, 3 for the others); its appendix code writes
+        (3, 3, 3, 6) in the observation order (x, x_dot, theta, theta_dot), i.e. 6 for theta_dot
+        (how the two compare: docs/design-notes.md).
     edges
         Inner bin edges per observation variable (``discretise="edges"``).
     alpha, epsilon
         Learning rate and exploration rate, each a schedule of the episode count t (from 0):
         a number (constant) or a schedule dict, e.g. ``{"kind": "log", "decay": 25, "floor":
-        0.1}`` (seed 004's ``get_learning_rate`` / ``get_epsilon``, the default for both) or
-        ``{"kind": "exponential", "start": 0.2, "time_constant": 5000}`` (seed 001). Values
-        must lie in [0, 1].
+        0.1}`` (the dissertation's ``get_learning_rate`` / ``get_epsilon``, the default for both) or
+        ``{"kind": "exponential", "start": 0.2, "time_constant": 5000}`` (the thesis). Values must
+        lie in [0, 1].
     initial_q
         Every table entry's initial value (a cost: 0 is optimistic for non-negative costs).
     gamma
@@ -166,7 +165,7 @@ class TabularLearner(OnlineLearner):
     Subclasses say how a cycle's targets are bootstrapped (:meth:`_learn`). The schedules are
     evaluated at t = the number of episodes this learner has seen end, taken at the end of
     every collection round (:meth:`iterate`), so with one episode per round t is the episode
-    number, as in seed 004's ``train`` loop; a resumed run restores t from its stored table.
+    number, as in the dissertation's ``train`` loop; a resumed run restores t from its stored table.
     """
 
     name: ClassVar[str]
@@ -330,7 +329,8 @@ class TabularLearner(OnlineLearner):
 
 
 class QLearning(TabularLearner):
-    """Tabular Q-learning: target c + gamma min_b Q(s', b) (seed 004 eq. 3.2, seed 001 3.1)."""
+    """Tabular Q-learning: target c + gamma min_b Q(s', b) (the dissertation, eq. 3.2,
+    the thesis, sect. 3.1)."""
 
     name = "qlearning"
 
@@ -342,7 +342,8 @@ class QLearning(TabularLearner):
 
 
 class SARSA(TabularLearner):
-    """Tabular SARSA: target c + gamma Q(s', a'), a' the episode's next action (seed 004 3.1).
+    """Tabular SARSA: target c + gamma Q(s', a'), a' the episode's next action (the dissertation,
+    sect. 3.1).
 
     The update of a cycle (s, a, c, s') that does not end its episode waits for the episode's
     next cycle, whose ``action_index`` is a', the action the running controller actually took

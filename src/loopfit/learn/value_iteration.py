@@ -1,4 +1,5 @@
-"""Neural fitted value iteration (NFVI): model-based, on a set of states (seed 002 sect. 3.2.1).
+"""Neural fitted value iteration (NFVI): model-based, on a set of states (Riedmiller et al. 2009,
+sect. 3.2.1).
 
 The experience set I is just states. Each iteration computes, for every s in I, the target
 
@@ -6,10 +7,10 @@ The experience set I is just states. Each iteration computes, for every s in I, 
                          c(s, a, s'_a)  if s'_a in S+ under TG
                          c(s, a, s'_a) + gamma J_k(s'_a)  otherwise],   s'_a = model(s, a)
 
-from the plant model's successors of every discrete action (:mod:`loopfit.learn.lookahead`),
-and fits the value network J to the pattern set {(s, J_{k+1}(s))} by full-batch Rprop. A state
-that is itself in S- has target C-; a state in S+ under TG has target 0 (terminal, seed 002
-eq. 8). The policy is the greedy look-ahead on J (seed 002 eq. 2).
+from the plant model's successors of every discrete action (:mod:`loopfit.learn.lookahead`), and
+fits the value network J to the pattern set {(s, J_{k+1}(s))} by full-batch Rprop. A state that is
+itself in S- has target C-; a state in S+ under TG has target 0 (terminal, Riedmiller et al. 2009
+eq. 8). The policy is the greedy look-ahead on J (Riedmiller et al. 2009, eq. 2).
 
 Where the states come from (``NFVIConfig.state_source``), as sect. 3.2.1 lists:
 
@@ -24,7 +25,7 @@ The box is ``state_low``/``state_high`` when given, else per dimension the task'
 where it is bounded and its training-start box where not. A dimension of zero width (an
 unbounded working set and a point start, e.g. the cart-pole's velocities) is refused: name the
 box explicitly. Options: hint-to-goal (patterns (hint state, 0), repeated, NFQ 2005) and Qmin
-(subtract the smallest target, seed 000).
+(subtract the smallest target, Riedmiller, Neural RL for Control (lecture slides)).
 """
 
 from __future__ import annotations
@@ -74,7 +75,7 @@ class NFVIConfig(ValueNetworkConfig):
         How often each hint pattern (hint state, target 0) is added; 0 (default) switches it
         off. Under TG the goal states of I already get target 0.
     qmin
-        Subtract the smallest target of the pattern set from all targets (seed 000).
+        Subtract the smallest target of the pattern set from all targets (the lecture slides).
     """
 
     state_source: str = "random"

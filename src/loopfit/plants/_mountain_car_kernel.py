@@ -4,10 +4,9 @@ Why this module exists
 ----------------------
 The numpy step of :meth:`MountainCar.step` makes some forty small numpy calls per RK4 substep
 (four stages of the branch-wise derivatives, the branch selection, the search for rows that
-cross p = 0), about 5 ms per control cycle whatever the batch size. Testing a policy on NFQ
-2005's 1000 mountain-car starts after every training episode therefore took three quarters of
-a Table 2 trial (a profile of 40 episodes: 52 of 72 s in the plant step). This module computes
-the same step in one numba loop over the batch.
+cross p = 0), about 5 ms per control cycle whatever the batch size. This module computes the
+same step in one numba loop over the batch (the profile that asked for it:
+docs/design-notes.md).
 
 Same arithmetic, same result
 ----------------------------

@@ -12,9 +12,9 @@ Description
 State (SI units)
     ``z_err`` altitude error z - z_d [m] (positive above the set-point), ``z_dot`` climb rate [m/s]
     (positive up), ``omega`` rotor speed of each motor [rad/s], ``z_d`` altitude set-point [m] (zero
-    derivative: a per-episode constant; the quadrotor altitude thesis uses z_d = 3 m). The altitude
+    derivative: a per-episode constant; the thesis uses z_d = 3 m). The altitude
     is z = z_err + z_d. The plant integrates the error rather than z so that task regions on the
-    error (the quadrotor altitude thesis terminates at abs(z - z_d) > 2 m) are boxes over the state
+    error (the thesis terminates at abs(z - z_d) > 2 m) are boxes over the state
     whatever z_d is. The motor current is *not* a state: the hector model's brushless motor and
     speed controller give it algebraically from voltage and speed (see Dynamics);
     :meth:`Quadrotor.current` returns it.
@@ -37,7 +37,7 @@ Dynamics (hector_quadrotor_model, motor "Roxxy 2827-34 with 10x4.5 propeller")
     rotor speed              omega_dot = (M_e - M_m) / J_M
     vertical motion          z_ddot = (4 T - C_wz abs(z_dot) z_dot) / m - g
     set-point                z_d_dot = 0
-    The quadrotor altitude thesis's eqs. (4.4)-(4.5) print the older linear motor law
+    The thesis's eqs. (4.4)-(4.5) print the older linear motor law
     I = (U - Psi omega) / R_A, which hector keeps only as a comment; the hector code (the
     simulation the thesis ran) is the model here. Hector integrates the rotor speed with explicit
     Euler at the Gazebo step; here RK4 with 4 substeps over the 10 ms control period (tests check
@@ -56,7 +56,7 @@ Parameters
     and is kept for completeness); mass 1.477 kg (hector quadrotor URDF); vertical drag C_wz 0.1 N
     s^2/m^2, F = -C_wz abs(v) v (hector quadrotor_aerodynamics form; loopfit's value, hector's
     shipped yaml has 0.0); supply 14.8 V (hector default); g 9.8 m/s^2 (Gazebo's default world); dt
-    0.01 s (100 Hz, the quadrotor altitude thesis, sect. 4.3).
+    0.01 s (100 Hz, the thesis, sect. 4.3).
 
 Tasks/Costs
     ``quadrotor-altitude`` in :mod:`loopfit.tasks.quadrotor` (the thesis's reward R1 as a cost).
@@ -65,7 +65,7 @@ Start
     Set by the task; :meth:`Quadrotor.hover` gives the hover rotor speed and pwm.
 
 End
-    Set by the task (the quadrotor altitude thesis: abs(z_err) > 2 m, or 500 cycles).
+    Set by the task (the thesis: abs(z_err) > 2 m, or 500 cycles).
 
 Version history
     v0: first version (loopfit 0.1).

@@ -240,9 +240,9 @@ def plot_value_map(
 ) -> Path:
     """The value function and the policy over state variables ``x`` and ``y``, side by side.
 
-    Seed 002's figure 7 is the model: the value function V(s) (costs: lower is better) as a
-    filled contour with its colour bar, and the greedy policy, over two state variables with the
-    others fixed.
+    Figure 7 of Riedmiller et al. 2009 is the model: the value function V(s) (costs: lower is
+    better) as a filled contour with its colour bar, and the greedy policy, over two state variables
+    with the others fixed.
 
     Parameters
     ----------
@@ -443,12 +443,12 @@ def plot_policy_map_discrete(
 ) -> Path:
     """The greedy action of every state of a finite Markov task.
 
-    For ``gym/Taxi`` (seed 001's figure 3.3 is the model): the 5 x 5 taxi map with its walls
-    and the landmarks R, G, Y, B, and in each cell the action the controller takes with the
-    taxi there, for one configuration: the passenger at landmark ``passenger`` (0-3: R, G, Y,
-    B; 4: in the taxi) and the destination landmark ``destination`` (0-3). Moves are arrows,
-    pick-up and drop-off the letters P and D; with a value function (Q values) the cells are
-    shaded by V(s) = min_a Q(s, a).
+    For ``gym/Taxi`` (figure 3.3 of the quadrotor altitude thesis is the model): the 5 x 5 taxi map
+    with its walls and the landmarks R, G, Y, B, and in each cell the action the controller takes
+    with the taxi there, for one configuration: the passenger at landmark ``passenger`` (0-3: R, G,
+    Y, B; 4: in the taxi) and the destination landmark ``destination`` (0-3). Moves are arrows,
+    pick-up and drop-off the letters P and D; with a value function (Q values) the cells are shaded
+    by V(s) = min_a Q(s, a).
 
     For any other Gymnasium toy-text task (FrozenLake, CliffWalking: no map decoding here) the
     generic version: the states as rows against the actions, the chosen action marked, over

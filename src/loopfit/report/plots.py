@@ -10,8 +10,9 @@ labelled axes with units, a legend and a title naming the task and the controlle
   test-set cost, success and failures, training episode cost and length against training
   episodes or interaction time, the median and interquartile band over trials;
 * :func:`plot_value_map`: the learned value function and the policy over two state variables
-  (seed 002, fig. 7);
-* :func:`plot_policy_map_discrete`: the greedy action per cell of the Taxi map (seed 001,
+  (Riedmiller et al. 2009, fig. 7);
+* :func:`plot_policy_map_discrete`: the greedy action per cell of the Taxi map (the quadrotor
+altitude thesis,
   fig. 3.3), or per state of any other finite Gymnasium (toy-text) task;
 * :func:`plot_transitions`: where stored transitions lie in state space;
 * :func:`plot_benchmark_vs_published`: loopfit's results beside the published ones;
@@ -319,7 +320,8 @@ def plot_comparison(
 ) -> Path:
     """One test start, every controller overlaid: one panel per state variable and input.
 
-    Seed 001's figures 4.19 to 4.21 are the model: the same case, one line per controller.
+    The figures 4.19 to 4.21 of the quadrotor altitude thesis are the model: the same case, one line
+    per controller.
     """
     plant = task.plant
     names = [f"{v.name} [{v.unit}]" for v in plant.state_variables]
