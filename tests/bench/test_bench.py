@@ -1,16 +1,10 @@
 """The Table 3 benchmark: a trial, reuse of a finished trial, a failing trial, the table."""
 
-import importlib.util
-from pathlib import Path
-
-BENCH_DIR = Path(__file__).resolve().parents[2] / "bench"
+import importlib
 
 
 def _load(name="nfq_cartpole_regulator"):
-    spec = importlib.util.spec_from_file_location(name, BENCH_DIR / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return importlib.import_module(f"loopfit.bench.scripts.{name}")
 
 
 def test_trial_runs_is_reused_and_failures_are_reported(tmp_path):

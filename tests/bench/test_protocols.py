@@ -7,24 +7,26 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from loopfit.bench.protocols import PROTOCOLS, protocol, script_arguments
+from loopfit.bench.protocols import PROTOCOLS, Protocol, protocol, script_arguments
 from loopfit.cli import app
 
-BENCH = Path(__file__).resolve().parents[2] / "bench"
-NFQ_TABLES = Path(__file__).resolve().parents[2] / "src" / "loopfit" / "bench" / "nfq_tables.py"
+SOURCE = Path(__file__).resolve().parents[2] / "src" / "loopfit" / "bench"
+SCRIPTS = SOURCE / "scripts"
+NFQ_TABLES = SOURCE / "nfq_tables.py"
+CONFIGS = Path(__file__).resolve().parents[2] / "bench" / "configs"
 runner = CliRunner()
 
 
 def _options(script: Path) -> str:
     """The source that defines the script's command line (nfq_tables for its users)."""
     text = script.read_text()
-    if "from loopfit.bench.nfq_tables import main" in text:
+    if "from loopfit.bench import nfq_tables" in text:
         text += NFQ_TABLES.read_text()
     return text
 
 
 def test_every_bench_script_is_a_registered_protocol_and_back():
-    scripts = {p.name for p in BENCH.glob("*.py")}
+    scripts = {p.name for p in SCRIPTS.glob("*.py")} - {"__init__.py"}
     registered = {p.script for p in PROTOCOLS}
     assert scripts == registered
     assert len({p.name for p in PROTOCOLS}) == len(PROTOCOLS)
@@ -32,7 +34,7 @@ def test_every_bench_script_is_a_registered_protocol_and_back():
 
 @pytest.mark.parametrize("p", PROTOCOLS, ids=lambda p: p.name)
 def test_the_options_a_protocol_claims_are_its_scripts(p):
-    source = _options(BENCH / p.script)
+    source = _options(SCRIPTS / p.script)
     claimed = {
         p.trials_option: p.trials_option is not None,
         "--workers": p.workers,
@@ -77,12 +79,16 @@ def test_bench_list_and_run_on_the_command_line(monkeypatch, tmp_path):
         assert p.name in listed.output
     seen = {}
 
-    def fake_run_path(path, run_name):
+    def fake_load(p):
         import sys
+        import types
 
-        seen["script"], seen["argv"] = Path(path).name, list(sys.argv[1:])
+        def main():
+            seen["script"], seen["argv"] = p.script, list(sys.argv[1:])
 
-    monkeypatch.setattr("runpy.run_path", fake_run_path)
+        return types.SimpleNamespace(main=main)
+
+    monkeypatch.setattr(Protocol, "load", fake_load)
     args = ["bench", "run", "online-cartpole-study", "--trials", "2", "--workers=1", "--quick"]
     result = runner.invoke(app, [*args, "--learners", "sarsa", "--out", str(tmp_path)])
     assert result.exit_code == 0, result.output
@@ -112,6 +118,39 @@ def test_bench_list_and_run_on_the_command_line(monkeypatch, tmp_path):
     assert bad.exit_code == 2 and "integer" in bad.output
     bad = runner.invoke(app, ["bench", "run"])
     assert bad.exit_code == 2 and "bench list" in bad.output
+    monkeypatch.delenv("LOOPFIT_RESULTS", raising=False)
+    result = runner.invoke(app, ["bench", "run", "speed", "--store", str(tmp_path), "--quick"])
+    assert result.exit_code == 0 and os.environ["LOOPFIT_RESULTS"] == str(tmp_path)
+    assert seen["argv"] == ["--quick"]
+    monkeypatch.delenv("LOOPFIT_RESULTS")
+    monkeypatch.chdir(tmp_path)  # a script of the same name in the working folder is not run
+    (tmp_path / "bench").mkdir()
+    (tmp_path / "bench" / "speed.py").write_text("raise SystemExit('ran the local file')")
+    assert runner.invoke(app, ["bench", "speed"]).exit_code == 0
+    bad = runner.invoke(app, ["bench", "run", "nope"])
+    assert bad.exit_code == 2 and "registered" in bad.output
+
+
+def test_an_explicit_script_path_runs_that_file(tmp_path):
+    script = tmp_path / "mine.py"
+    script.write_text("import sys\nprint('ran', sys.argv[1:])\n")
+    result = runner.invoke(app, ["bench", "run", str(script), "--x", "1"])
+    assert result.exit_code == 0 and "ran ['--x', '1']" in result.output
+    assert runner.invoke(app, ["bench", "run", str(tmp_path / "none.py")]).exit_code == 2
+
+
+def test_the_recorded_settings_are_the_ones_bench_configs_records():
+    import yaml
+
+    for p in PROTOCOLS:
+        setting = getattr(p.load(), "SETTING", None)
+        if setting is not None:
+            assert yaml.safe_load((CONFIGS / f"{p.name}.yaml").read_text()) == setting, p.name
+
+
+def test_the_sources_cite_the_published_work():
+    for p in PROTOCOLS:
+        assert "SPECS" not in p.source and "seed 00" not in p.source, p.name
 
 
 QUICK = [p for p in PROTOCOLS if p.quick]
@@ -147,6 +186,7 @@ def test_a_resumed_benchmark_gives_the_table_of_one_run_straight(tmp_path, monke
     assert (resumed / "trial-000" / "summary.json").read_text() == first  # not rerun
     table = results_table(straight / "results.json")
     assert table == results_table(resumed / "results.json") and "loopfit" in table
+    assert not (tmp_path / "bench" / "results").exists()  # not a results set of the store
 
     def learned(folder):  # what each trial learned, without its wall time and machine
         import json

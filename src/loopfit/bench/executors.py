@@ -1,4 +1,4 @@
-"""What the benchmark scripts in ``bench/`` share: a trial executor and result files.
+"""What the benchmark scripts (:mod:`loopfit.bench.scripts`) share: trial executors, results.
 
 Trials run in local worker processes (``spawn``, one torch thread each, so that trials do not
 fight over cores). A trial that raises is returned as a record with its error and traceback and
@@ -22,24 +22,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from loopfit.bench.store import publish
+from loopfit.control import RandomController
+from loopfit.experiment.run import environment_info
+from loopfit.loop import run_episodes
 from loopfit.progress import track
 
 if TYPE_CHECKING:
     from loopfit.data.transitions import Transitions
     from loopfit.tasks.base import Task
-
-
-def find_bench_script(name: str) -> Path:
-    """``bench/<name>.py`` (dashes as underscores) under the working folder or the source tree."""
-    filename = name.replace("-", "_") + ".py"
-    here = Path(__file__).resolve()
-    for root in (Path.cwd(), *here.parents):
-        candidate = root / "bench" / filename
-        if candidate.exists():
-            return candidate
-    raise FileNotFoundError(
-        f"no benchmark {name!r}: bench/{filename} not found in {Path.cwd()} or the source tree"
-    )
 
 
 def init_worker() -> None:
@@ -207,8 +198,6 @@ def random_episodes(task: Task, seed: int, episodes: int, of: int) -> Transition
     budget are the first ones of a larger budget's; the episodes run batched to the task's
     training length.
     """
-    from loopfit.control import RandomController
-    from loopfit.loop import run_episodes
 
     rng = np.random.default_rng(seed)
     starts = task.sample_train_starts(rng, of)[:episodes]
@@ -266,7 +255,8 @@ def write_results(
     keep_trials: bool = True,
     report_only: bool = False,
 ) -> list[dict]:
-    """Write ``out/results.json`` for a benchmark run; return the trials that ran.
+    """Write ``out/results.json`` for a benchmark run (and, for a results set in the store,
+    its compact file: :mod:`loopfit.bench.store`); return the trials that ran.
 
     The file holds the benchmark's name, the date, its ``settings``, the machine, the wall
     time since ``started`` (a ``time.perf_counter()`` value), the error records, and the trial
@@ -275,8 +265,6 @@ def write_results(
     file's date and wall time, which belong to the run that produced the trials.
     """
     import time
-
-    from loopfit.experiment.run import environment_info
 
     trials = [r for r in records if "error" not in r]
     results = {
@@ -296,4 +284,5 @@ def write_results(
     else:
         results["trial_wall_s"] = [r["wall_s"] for r in trials]
     write_json(Path(out) / "results.json", results)
+    publish(out)
     return trials

@@ -6,26 +6,35 @@ successful and the best policy (episode, cycles, interaction time, cost); over t
 mean / best / worst episode and the mean cycles, time and cost, beside the paper's row, with the
 task's designed controllers measured on the same test set. A trial whose run directory holds a
 finished summary is not run again (an interrupted benchmark resumes); one that raises is
-reported with its error and the others go on. The bench scripts ``bench/nfq_cartpole_regulator``
-and ``bench/nfq_mountaincar`` hold the paper's figures and call :func:`main`.
+reported with its error and the others go on. The protocols' scripts
+(:mod:`loopfit.bench.scripts.nfq_mountaincar` and the others of that family) hold the published
+figures and their recorded settings and call :func:`main`; :func:`render` is their table.
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import os
+import re
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
 from loopfit.bench.executors import run_parallel, write_json
+from loopfit.bench.store import default_out, publish
+from loopfit.control.baselines import baseline_controllers
+from loopfit.experiment import LearnConfig, RunDirectory, learn
+from loopfit.experiment.run import environment_info
+from loopfit.metrics import evaluate
+from loopfit.tasks import make_task
 
 
 def run_trial(task: str, seed: int, episodes: int, out: str, overrides: dict) -> dict:
     """One learning run of ``task``; returns its summary as ``{"summary": ..., "reused": ...}``."""
-    from loopfit.experiment import LearnConfig, RunDirectory, learn
 
     run_dir = Path(out) / f"trial-{seed:03d}"
     run = RunDirectory(run_dir)
@@ -41,7 +50,6 @@ def run_trial(task: str, seed: int, episodes: int, out: str, overrides: dict) ->
 
 def finished_trials(out: Path, seeds: range, episodes: int) -> list[dict]:
     """Summaries of the trials under ``out`` that ran all ``episodes``."""
-    from loopfit.experiment import RunDirectory
 
     outcomes = []
     for seed in seeds:
@@ -55,9 +63,6 @@ def finished_trials(out: Path, seeds: range, episodes: int) -> list[dict]:
 
 def baseline_rows(task_name: str) -> dict[str, dict[str, Any]]:
     """The task's designed controllers on its test set."""
-    from loopfit.control.baselines import baseline_controllers
-    from loopfit.metrics import evaluate
-    from loopfit.tasks import make_task
 
     task = make_task(task_name)
     rows = {}
@@ -160,10 +165,13 @@ def table(results: dict, paper: dict) -> str:
     return "\n".join(lines)
 
 
+def render(results: dict) -> str:
+    """:func:`table` of stored results, beside the published rows they hold (``paper``)."""
+    return table(results, results.get("paper") or {})
+
+
 def _leading_number(value: Any) -> float | None:
     """The first number of a published cell ("90 (good)", "70.95 / 10 / 243", 46), if any."""
-    import re
-
     if isinstance(value, int | float):
         return float(value)
     match = re.search(r"[-+]?\d+(?:\.\d+)?", str(value)) if value is not None else None
@@ -213,25 +221,27 @@ def main(
     paper: dict,
     default_episodes: int,
     default_trials: int = 20,
-    default_config: Path | None = None,
+    setting: dict | None = None,
+    setting_file: str | None = None,
 ) -> None:
     """Command line of an iterative-table benchmark (see the module doc).
 
-    ``default_config`` is the YAML of LearnConfig overrides used when ``--config`` is not
-    given (the recorded setting of the benchmark).
+    ``setting`` holds the LearnConfig overrides used when ``--config`` is not given (the
+    recorded setting of the benchmark), ``setting_file`` the YAML in the repository that
+    records it with its reasons (named in ``--help``).
     """
     parser = argparse.ArgumentParser(description=f"iterative learning benchmark, {task}")
     parser.add_argument("--trials", type=int, default=default_trials)
     parser.add_argument("--episodes", type=int, default=default_episodes)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--first-seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=Path("bench/results") / benchmark)
+    parser.add_argument("--out", type=Path, default=default_out(benchmark))
     parser.add_argument(
         "--config",
         type=Path,
-        default=default_config,
+        default=None,
         help="YAML with LearnConfig overrides (learner, options, gamma, ...)"
-        + (f"; default {default_config}" if default_config else ""),
+        + (f"; default: the recorded setting, {setting_file}" if setting is not None else ""),
     )
     parser.add_argument("--quick", action="store_true", help="2 trials x 5 episodes, smoke test")
     parser.add_argument(
@@ -245,10 +255,8 @@ def main(
         args.out = args.out.with_name(args.out.name + "-quick")
     if args.trials < 1 or args.episodes < 1 or args.workers < 1:
         parser.error("--trials, --episodes and --workers must be >= 1")
-    overrides: dict = {}
+    overrides: dict = copy.deepcopy(setting or {})
     if args.config is not None:
-        import yaml
-
         overrides = yaml.safe_load(args.config.read_text()) or {}
     # a configuration may name a variant of the benchmark's task (the same test set and
     # success criterion, another learning cost: double-cartpole-balance-tanh2, say)
@@ -263,7 +271,6 @@ def main(
         outcomes = run_parallel(run_trial, jobs, args.workers, on_result=_report)
     outcomes.sort(key=lambda o: o.get("seed", o.get("key")))
     summaries = [o["summary"] for o in outcomes if "summary" in o]
-    from loopfit.experiment.run import environment_info
 
     results = {
         "benchmark": benchmark,
@@ -290,6 +297,7 @@ def main(
         "per_trial": outcomes,
     }
     write_json(args.out / "results.json", results)
+    publish(args.out)
     print()
     print(table(results, paper))
     trial_wall = sum(results["trial_wall_s"])

@@ -1,17 +1,25 @@
 """The registered benchmark protocols: every published result loopfit reproduces, by name.
 
-Each :class:`Protocol` names its script in ``bench/`` (``nfq-pole-balancing`` is
-``bench/nfq_pole_balancing.py``), the source of the published figure it is set beside, and
-how the script names its repetition count (``--trials``, ``--seeds`` or ``--repetitions``),
-so ``loopfit bench run NAME --trials N`` means the same for every protocol. ``loopfit bench
-list`` prints them; the results land in ``bench/results/<name>`` unless ``--out`` says
-otherwise. The figures themselves, with the command and the machine, are in
-docs/benchmarks.md.
+Each :class:`Protocol` names its script module in :mod:`loopfit.bench.scripts`
+(``nfq-pole-balancing`` is :mod:`loopfit.bench.scripts.nfq_pole_balancing`), the published
+work it is set beside, and how the script names its repetition count (``--trials``,
+``--seeds`` or ``--repetitions``), so ``loopfit bench run NAME --trials N`` means the same for
+every protocol. ``loopfit bench list`` prints them; a run's trials land in the results store
+(:mod:`loopfit.bench.store`) and its compact file in ``bench/results/<name>.json``. The
+figures themselves, with the command and the machine, are in docs/benchmarks.md.
 """
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
+from types import ModuleType
+
+SCRIPTS = "loopfit.bench.scripts"
+"""The package of the protocols' script modules."""
+
+THESIS = "A reinforcement learning study for quadrotor altitude control (thesis)"
+"""The quadrotor thesis whose chapters 3 and 4 several protocols reproduce."""
 
 
 @dataclass(frozen=True)
@@ -32,56 +40,66 @@ class Protocol:
 
     @property
     def script(self) -> str:
-        """The script's file name under ``bench/``."""
+        """The script's file name in :mod:`loopfit.bench.scripts`."""
         return self.name.replace("-", "_") + ".py"
+
+    @property
+    def module(self) -> str:
+        """The script's module, ``loopfit.bench.scripts.<name with underscores>``."""
+        return f"{SCRIPTS}.{self.name.replace('-', '_')}"
+
+    def load(self) -> ModuleType:
+        """The imported script module (imported on demand: one protocol's run or table
+        needs its own script, not the twenty others and their dependencies)."""
+        return importlib.import_module(self.module)
 
 
 PROTOCOLS: tuple[Protocol, ...] = (
     Protocol(
         "nfq-pole-balancing",
-        "NFQ 2005 Table 1 (SPECS.md 3.1)",
+        "Riedmiller 2005, Neural fitted Q iteration (ECML), Table 1",
         "pole balancing learned offline from random episodes, success over repetitions",
         trials_option="--repetitions",
     ),
     Protocol(
         "nfq-mountaincar",
-        "NFQ 2005 Table 2 (SPECS.md 3.1)",
+        "Riedmiller 2005, Neural fitted Q iteration (ECML), Table 2",
         "mountain car, episodes to the first success and best-policy cost",
     ),
     Protocol(
         "nfq-cartpole-regulator",
-        "NFQ 2005 Table 3 (SPECS.md 3.1)",
+        "Riedmiller 2005, Neural fitted Q iteration (ECML), Table 3",
         "cart-pole regulator, first successful and best policy, beside the linear controller",
     ),
     Protocol(
         "nfq-dcmotor-offline",
-        "seed 002 case study II",
+        "Riedmiller et al. 2009, Reinforcement learning for robot soccer, case study II",
         "DC motor speed learned offline from random episodes, against a GA-tuned PI",
     ),
     Protocol(
         "nfq-cstr",
-        "seed 000 (chemical reactor)",
+        "CLS^2 course material: control of a chemical reactor",
         "CSTR temperature, NFQ against the analytical nonlinear and the linear controller",
     ),
     Protocol(
         "nfqca-maglev",
-        "seed 000 (magnetic levitation, NFQCA)",
+        "CLS^2 course material: magnetic levitation with NFQCA",
         "maglev regulator with NFQCA, episodes to a good controller, beside a scheduled LQR",
     ),
     Protocol(
         "peers-pole-balancing",
-        "NFQ 2005 Table 1 datasets; d3rlpy 2.8.1 NFQ and DQN (peers)",
+        "Riedmiller 2005 Table 1 datasets; d3rlpy 2.8.1 NFQ and DQN (peers)",
         "Table 1's random-episode datasets fitted by loopfit NFQ and d3rlpy, tested alike",
         trials_option="--repetitions",
     ),
     Protocol(
         "peers-mountaincar",
-        "NFQ 2005 Table 2; MushroomRL 1.10.2 FQI with extra trees (peer)",
+        "Riedmiller 2005 Table 2; MushroomRL 1.10.2 FQI with extra trees (peer)",
         "the iterative mountain car with loopfit NFQ and MushroomRL's FQI, one run",
     ),
     Protocol(
         "nfq-double-cartpole",
-        "seed 000 (double cart-pole, NFQ and NFQCA)",
+        "CLS^2 course material: double cart-pole with NFQ and NFQCA",
         "double cart-pole balancing, episodes until it balances",
     ),
     Protocol(
@@ -91,51 +109,51 @@ PROTOCOLS: tuple[Protocol, ...] = (
     ),
     Protocol(
         "online-cartpole-study",
-        "seed 004 (cart-pole study)",
+        "a cart-pole study of SARSA, Q-learning and NFQ (CLS^2 course material)",
         "SARSA, Q-learning and RBF Q-learning beside NFQ, episodes until 200 steps balance",
         trials_option="--seeds",
     ),
     Protocol(
         "online-taxi",
-        "seed 001 sect. 3.1 (Taxi)",
+        f"{THESIS}, sect. 3.1 (Taxi)",
         "tabular Q-learning on Taxi under three exploration schedules",
         trials_option="--seeds",
     ),
     Protocol(
         "online-reinforce-cartpole",
-        "seed 001 sect. 3.2 (REINFORCE)",
+        f"{THESIS}, sect. 3.2",
         "REINFORCE on the 200-step cart-pole, with and without return normalisation",
         trials_option="--seeds",
     ),
     Protocol(
         "online-ddpg-pendulum",
-        "seed 001 sect. 3.3; rl-baselines3-zoo (about -150)",
+        f"{THESIS}, sect. 3.3; rl-baselines3-zoo (about -150)",
         "DDPG on the pendulum, gamma 0.99 and 0.999, beside Stable-Baselines3 (--peers)",
         trials_option="--seeds",
     ),
     Protocol(
         "quadrotor-study",
-        "seed 001 chapter 4",
+        f"{THESIS}, ch. 4",
         "quadrotor altitude: DDPG R2/R3/R4, NFQ, NFQCA and the GA-tuned PID on three cases",
         trials_option=None,
     ),
     Protocol(
         "quadrotor-transients",
-        "seed 001 chapter 4 (the GA-tuned PID's step responses)",
+        f"{THESIS}, ch. 4 (the GA-tuned PID)",
         "which step responses the pwm increments allow: pulses beside the PID's rise and TV",
         trials_option=None,
         workers=False,
     ),
     Protocol(
         "pid-tuning",
-        "seed 001 sect. 4.3.2 (GA-tuned PID)",
+        f"{THESIS}, sect. 4.3.2",
         "the genetic algorithm tunes the PIDs of the cart-pole, quadrotor and DC motor",
         trials_option=None,
         workers=False,
     ),
     Protocol(
         "mountaincar-optimum",
-        "NFQ 2005 Table 2's best cost (28.7), checked",
+        "Riedmiller 2005 Table 2's best cost (28.7), checked",
         "near-optimal mountain-car cost by exhaustive search over bang-bang switching times",
         trials_option=None,
         workers=False,

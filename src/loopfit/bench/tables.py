@@ -1,92 +1,85 @@
-"""Benchmark tables rendered from stored results, and docs/benchmarks.md kept in step with them.
+"""Benchmark tables rendered from the compact result files, and the docs kept in step with them.
 
-Each benchmark script in ``bench/`` has a ``table`` function that turns its stored results
-into Markdown (some via :mod:`loopfit.bench.nfq_tables`). :func:`results_table` renders a stored
-``results.json`` with its script's own function; :func:`regenerate` rewrites every generated
-block of a Markdown document,
+Every protocol's script module (:mod:`loopfit.bench.scripts`) has a ``render(results)`` that
+turns its stored results into Markdown. :func:`results_table` renders a compact file
+(``bench/results/<set>.json``, :mod:`loopfit.bench.store`) or a run's ``results.json`` with
+the renderer of the benchmark it names; :func:`regenerate` rewrites every generated block of
+a Markdown document,
 
-    <!-- table: bench/results/nfq-pole-balancing/results.json -->
+    <!-- table: bench/results/nfq-pole-balancing.json -->
     | ... the table ... |
     <!-- /table -->
 
-from the results it names, so the document and the data cannot disagree. ``loopfit bench
-report`` rewrites docs/benchmarks.md; ``--check`` only says whether it is current (a test runs
-the check).
+from the results it names, so the document and the data cannot disagree. Only installed code
+runs: no script is looked up in the working folder. ``loopfit bench report`` rewrites every
+page of ``docs/`` with such blocks; ``--check`` only says whether they are current (a test
+runs the check).
 """
 
 from __future__ import annotations
 
 import json
 import re
-import runpy
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from types import ModuleType
 
-from loopfit.bench.executors import find_bench_script
+from loopfit.bench.protocols import protocol
+from loopfit.bench.store import RESULTS_FILE
 
 BLOCK = re.compile(r"(<!-- table: (?P<path>\S+) -->\n)(?P<body>.*?)(<!-- /table -->)", re.S)
 
 
-def bench_module(name: str) -> dict | None:
-    """The globals of ``bench/<name>.py`` where it can be found, else ``None``."""
+def script_module(name: str) -> ModuleType:
+    """The script module of the registered benchmark ``name`` (a clear error otherwise)."""
     try:
-        script = find_bench_script(name)
-    except FileNotFoundError:
-        return None
-    return runpy.run_path(str(script), run_name="loopfit_bench_tables")
+        return protocol(name).load()
+    except KeyError as e:
+        raise ValueError(str(e.args[0])) from None
 
 
-def bench_function(module: dict | None, name: str) -> Any:
-    """``name`` from the script, or from :mod:`loopfit.bench.nfq_tables` for the scripts that run
-    its iterative-table protocol (they import its ``main``)."""
-    if module is None:
-        return None
-    if callable(module.get(name)):
-        return module[name]
-    from loopfit.bench import nfq_tables
-
-    if module.get("main") is nfq_tables.main:
-        return getattr(nfq_tables, name, None)
-    return None
+def renderer(name: str, function: str = "render") -> Callable | None:
+    """The benchmark's ``render`` (or another named function, ``published_comparison``), if
+    its script has one."""
+    found = getattr(script_module(name), function, None)
+    return found if callable(found) else None
 
 
-def script_table(module: dict | None, data: dict) -> str | None:
-    """The benchmark script's own Markdown table of ``data``, where it takes these results.
-
-    The scripts' ``table`` functions take the whole results or their list of trials, some
-    with a second argument (the published rows, the episode count).
-    """
-    function = bench_function(module, "table")
-    if function is None:
-        return None
-    firsts = [data, data.get("per_trial"), data.get("trials"), data.get("rows")]
-    seconds = [(), (data.get("paper"),), (data.get("episodes"),), (data,)]
-    for first in firsts:
-        for rest in seconds:
-            if first is None or any(r is None for r in rest):
-                continue
-            try:
-                text = function(first, *rest)
-            except Exception:  # a table of another shape: try the next arguments
-                continue
-            if isinstance(text, str) and "|" in text:
-                return text
-    return None
-
-
-def results_table(results: str | Path) -> str:
-    """The Markdown table of a stored ``results.json``, by its benchmark script."""
-    results = Path(results)
+def read_results(results: str | Path) -> dict:
+    """A stored results file (compact or a run's results.json) that names its benchmark."""
+    results = resolve(results)
     if not results.exists():
         raise FileNotFoundError(f"no stored results at {results}")
     data = json.loads(results.read_text())
-    name = data.get("benchmark")
-    if not name:
+    if not isinstance(data, dict) or not data.get("benchmark"):
         raise ValueError(f"{results} names no benchmark (no 'benchmark' key)")
-    text = script_table(bench_module(name), data)
-    if text is None:
-        raise ValueError(f"bench/{name.replace('-', '_')}.py renders no table of {results}")
-    return text.strip()
+    return data
+
+
+def resolve(results: str | Path) -> Path:
+    """``results``, or the compact file that replaced it: a ``<set>/results.json`` of the
+    results folder (the marker form before the compact files) that is no longer in git reads
+    ``<set>.json`` beside the folder."""
+    results = Path(results)
+    if not results.exists() and results.name == RESULTS_FILE:
+        compact = results.parent.with_suffix(".json")
+        if compact.exists():
+            return compact
+    return results
+
+
+def table_of(data: dict) -> str:
+    """The Markdown table of stored results ``data``, by its benchmark's renderer."""
+    name = data["benchmark"]
+    function = renderer(name)
+    if function is None:
+        raise ValueError(f"benchmark {name!r} renders no table")
+    return function(data).strip()
+
+
+def results_table(results: str | Path) -> str:
+    """The Markdown table of a stored results file, by its benchmark's renderer."""
+    return table_of(read_results(results))
 
 
 def regenerate(text: str, root: str | Path = ".") -> str:
@@ -113,3 +106,8 @@ def update(doc: str | Path, root: str | Path = ".", check: bool = False) -> bool
     if fresh != text and not check:
         doc.write_text(fresh)
     return fresh != text
+
+
+def documents(folder: str | Path = "docs") -> list[Path]:
+    """The Markdown pages of ``folder`` (and below) that hold generated blocks."""
+    return sorted(p for p in Path(folder).rglob("*.md") if blocks(p.read_text()))

@@ -23,6 +23,7 @@ from typing import Any
 import yaml
 
 from loopfit.bench.executors import run_parallel, write_json
+from loopfit.experiment import LearnConfig, learn
 from loopfit.experiment.config import merged_settings
 
 SearchSpace = Callable[[Any], dict[str, Any]]
@@ -63,8 +64,6 @@ def evaluate_setting(
 ) -> dict[str, Any]:
     """One learning run of a setting; its episodes to the first success and best cost."""
     import torch
-
-    from loopfit.experiment import LearnConfig, learn
 
     torch.set_num_threads(1)
     config = LearnConfig.from_dict({**overrides, "task": task, "episodes": episodes, "seed": seed})

@@ -8,21 +8,33 @@ is finished). The protocol, resumption and error handling are those of
 
 from __future__ import annotations
 
-from pathlib import Path
+from loopfit.bench import nfq_tables
 
-from loopfit.bench.nfq_tables import main
-
-PAPER = {  # Riedmiller 2005, Table 3 (SPECS.md sect. 3.1)
+PAPER = {  # Riedmiller 2005, Table 3
     "first": {"episodes": (197.3, 75, 309), "cycles": 14439.8, "time_s": 289.0, "cost": 319.1},
     "best": {"episodes": (354.0, 119, 489), "cycles": 28821.1, "time_s": 576.0, "cost": 132.9},
     "linear_cycles_outside_goal": 402.1,
 }
 
-if __name__ == "__main__":
-    main(
+SETTING: dict = {"gamma": 0.98, "iterations_per_episode": 3, "nfq": {"reinitialise": True}}
+"""The recorded setting, LearnConfig overrides (with its reasons in
+``bench/configs/nfq-cartpole-regulator.yaml``; a test keeps the two equal)."""
+
+render = nfq_tables.render
+published_comparison = nfq_tables.published_comparison
+
+
+def main() -> None:
+    """The protocol's command line (:func:`loopfit.bench.nfq_tables.main`)."""
+    nfq_tables.main(
         "nfq-cartpole-regulator",
         "cartpole-regulator",
         PAPER,
         default_episodes=500,
-        default_config=Path(__file__).parent / "configs" / "nfq-cartpole-regulator.yaml",
+        setting=SETTING,
+        setting_file="bench/configs/nfq-cartpole-regulator.yaml",
     )
+
+
+if __name__ == "__main__":
+    main()

@@ -41,6 +41,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from loopfit.bench.executors import read_json, recorded, run_parallel, write_results
+from loopfit.bench.store import default_out
+from loopfit.control.presets import HOVER_PWM, pid_preset
+from loopfit.experiment import LearnConfig, RunDirectory, learn
+from loopfit.experiment.compare import compare
+from loopfit.metrics import applied_inputs, evaluate, smaller, trajectory_metrics
+from loopfit.peers.sb3 import SB3Controller, episode_budget, sb3_continuous
+from loopfit.report.plots import plot_comparison
+from loopfit.tasks import TaskEnv, make_task
 
 if TYPE_CHECKING:
     from loopfit.control.base import Controller
@@ -163,8 +171,6 @@ def train(label: str, seed: int, episodes: int, out: str) -> dict:
 
 
 def _train(label: str, seed: int, episodes: int, run_dir: Path) -> dict:
-    from loopfit.experiment import LearnConfig, learn
-
     task, overrides = LEARNERS[label]
     started = time.perf_counter()
     config = LearnConfig.from_dict(
@@ -186,10 +192,6 @@ def _train(label: str, seed: int, episodes: int, run_dir: Path) -> dict:
 
 def _train_sb3(label: str, seed: int, episodes: int, run_dir: Path) -> dict:
     from stable_baselines3.common.noise import NormalActionNoise
-
-    from loopfit.metrics import evaluate
-    from loopfit.peers.sb3 import SB3Controller, episode_budget, sb3_continuous
-    from loopfit.tasks import TaskEnv, make_task
 
     algorithm = label.split()[1].lower()
     task = make_task(PEERS[label])
@@ -233,23 +235,16 @@ def _train_sb3(label: str, seed: int, episodes: int, run_dir: Path) -> dict:
 def _controller(record: dict) -> Controller:
     """The trained policy of a record: loopfit's from its run directory, a peer's from SB3."""
     if record.get("sb3"):
-        from loopfit.peers.sb3 import SB3Controller, sb3_continuous
-
         model = sb3_continuous(record["sb3"]).load(
             Path(record["run_dir"]) / f"{record['policy']}.zip"
         )
         return SB3Controller(model)
-    from loopfit.experiment import RunDirectory
 
     return RunDirectory(record["run_dir"]).load_controller(record["policy"])
 
 
 def fly_cases(label: str, task_name: str, controller) -> tuple[dict, object]:
     """The controller on seed 001's three cases: per-case figures and the trajectories."""
-    from loopfit.control.presets import HOVER_PWM
-    from loopfit.experiment.compare import compare
-    from loopfit.metrics import applied_inputs, trajectory_metrics
-    from loopfit.tasks import make_task
 
     task = make_task(task_name)
     (row,) = compare(task, {label: controller})  # the per-case figures follow, once
@@ -273,9 +268,6 @@ def fly_cases(label: str, task_name: str, controller) -> tuple[dict, object]:
 
 def evaluate_all(trained: list[dict], out: Path) -> list[dict]:
     """Every trained policy and the GA-tuned PID on the three cases; overlay plots per case."""
-    from loopfit.control.presets import pid_preset
-    from loopfit.report.plots import plot_comparison
-    from loopfit.tasks import make_task
 
     base = make_task("quadrotor-altitude")
     rows, overlays = [], {}
@@ -309,7 +301,6 @@ def beats_pid(row: dict, pid: dict) -> bool:
     """Better than the PID on all five figures (smaller rise, settling, overshoot, abs(SSE),
     TV) in both step cases and no worse abs(SSE) and TV at the set-point; no failures. A
     figure equal to the PID's up to rounding is a tie (:func:`loopfit.metrics.smaller`)."""
-    from loopfit.metrics import smaller
 
     for case in CASES:
         ours, theirs = row["cases"][case], pid["cases"][case]
@@ -352,7 +343,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--learners", default=",".join(LEARNERS), help="comma-separated")
-    parser.add_argument("--out", type=Path, default=Path("bench/results/quadrotor-study"))
+    parser.add_argument("--out", type=Path, default=default_out("quadrotor-study"))
     parser.add_argument("--quick", action="store_true", help="2 episodes per learner")
     parser.add_argument("--report-only", action="store_true", help="table of the stored run")
     args = parser.parse_args()
@@ -375,6 +366,11 @@ def main() -> None:
     settings = {"episodes": args.episodes, "seed": args.seed, "training": trained}
     write_results(args.out, "quadrotor-study", settings, rows, started)
     print(table(rows))
+
+
+def render(results: dict) -> str:
+    """The table of the stored results (the registry's renderer: :mod:`loopfit.bench.tables`)."""
+    return table(results["trials"])
 
 
 if __name__ == "__main__":

@@ -17,18 +17,34 @@ not copy, so the comparison is of orders, not of decimals.
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from loopfit.bench.nfq_tables import main
+from loopfit.bench import nfq_tables
 
 PAPER = {"source": "NFQ2.0 (2025)", "first": {"episodes": "80 to 140"}}
 
-if __name__ == "__main__":
-    main(
+SETTING: dict = {
+    "iterations_per_episode": 2,
+    "epsilon": 0.0,
+    "nfq": {"reinitialise": True, "hidden": [20, 20]},
+}
+"""The recorded setting, LearnConfig overrides (with its reasons in
+``bench/configs/nfq-cartpole-swingup.yaml``; a test keeps the two equal)."""
+
+render = nfq_tables.render
+published_comparison = nfq_tables.published_comparison
+
+
+def main() -> None:
+    """The protocol's command line (:func:`loopfit.bench.nfq_tables.main`)."""
+    nfq_tables.main(
         "nfq-cartpole-swingup",
         "cartpole-swingup",
         PAPER,
         default_episodes=150,
         default_trials=5,
-        default_config=Path(__file__).parent / "configs" / "nfq-cartpole-swingup.yaml",
+        setting=SETTING,
+        setting_file="bench/configs/nfq-cartpole-swingup.yaml",
     )
+
+
+if __name__ == "__main__":
+    main()

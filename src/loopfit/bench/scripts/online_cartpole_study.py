@@ -40,6 +40,12 @@ from pathlib import Path
 import numpy as np
 
 from loopfit.bench.executors import read_json, recorded, run_parallel, write_results
+from loopfit.bench.store import default_out
+from loopfit.experiment import LearnConfig, RunDirectory, learn
+from loopfit.loop import run_episodes
+from loopfit.metrics import evaluate
+from loopfit.peers.sb3 import SB3DiscreteController, episode_budget, require_sb3
+from loopfit.tasks import TaskEnv, make_task
 
 TASK = "cartpole-balance-200"
 ONLINE = ("sarsa", "qlearning", "rbfq")
@@ -101,7 +107,6 @@ def _learn(
 ) -> dict:
     if learner in PEERS:
         return _learn_sb3_dqn(seed, episodes, every, run_dir)
-    from loopfit.experiment import LearnConfig, RunDirectory, learn
 
     nfq_options = NFQ_OPTIONS if nfq_options is None else nfq_options
     base = nfq_options if learner == "nfq" else {"evaluate_every": every}
@@ -132,8 +137,6 @@ def _record(
     started: float,
 ) -> dict:
     """A trial's figures, the final greedy policy's measured on the test starts."""
-    from loopfit.loop import run_episodes
-    from loopfit.tasks import make_task
 
     task = make_task(TASK)
     starts = task.test_start_states()
@@ -157,9 +160,6 @@ def _record(
 
 def _learn_sb3_dqn(seed: int, episodes: int, every: int, run_dir: Path) -> dict:
     """Stable-Baselines3 DQN for ``episodes`` episodes, tested every ``every`` episodes."""
-    from loopfit.metrics import evaluate
-    from loopfit.peers.sb3 import SB3DiscreteController, episode_budget, require_sb3
-    from loopfit.tasks import TaskEnv, make_task
 
     sb3 = require_sb3()
     task = make_task(TASK)
@@ -237,7 +237,7 @@ def main() -> None:
         help=f"YAML of NFQ's LearnConfig overrides (default {NFQ_OPTIONS})",
     )
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--out", type=Path, default=Path("bench/results/online-cartpole-study"))
+    parser.add_argument("--out", type=Path, default=default_out("online-cartpole-study"))
     parser.add_argument("--quick", action="store_true", help="2 seeds, 20 / 5 episodes")
     parser.add_argument("--report-only", action="store_true")
     args = parser.parse_args()
@@ -295,6 +295,11 @@ def main() -> None:
     trials = write_results(args.out, "online-cartpole-study", settings, records, started)
     print()
     print(table(trials))
+
+
+def render(results: dict) -> str:
+    """The table of the stored results (the registry's renderer: :mod:`loopfit.bench.tables`)."""
+    return table(results["trials"])
 
 
 if __name__ == "__main__":

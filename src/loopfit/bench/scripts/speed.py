@@ -11,6 +11,7 @@ Writes ``bench/results/speed.json`` and prints a Markdown table.
 from __future__ import annotations
 
 import argparse
+import copy
 import dataclasses
 import json
 import platform
@@ -20,10 +21,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from loopfit.bench.scripts import nfq_mountaincar, quadrotor_study
+from loopfit.experiment import LearnConfig, learn
 from loopfit.experiment.run import environment_info
 from loopfit.learn import MLP, MLPSpec, RpropConfig, RpropFitter
 from loopfit.learn.nfq import GreedyQController
 from loopfit.metrics import evaluate
+from loopfit.plants.mountain_car import MountainCar
+from loopfit.plants.quadrotor import Quadrotor
 from loopfit.tasks import Box, make_task
 
 
@@ -119,8 +124,6 @@ def _learning_both_ways(plant_class: type, settings: dict) -> dict:
     time (the two steps give the same bits, so they must)."""
     import tempfile
 
-    from loopfit.experiment import LearnConfig, learn
-
     config = LearnConfig.from_dict(settings)
     seconds, metrics = {}, {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -148,10 +151,6 @@ def mountaincar_timing(episodes: int) -> dict:
     ``bench/configs/nfq-mountaincar.yaml``, seed 0), whose metrics must agree to the bit: the
     two steps give the same states (tests/plants/test_mountain_car.py).
     """
-    import yaml
-
-    from loopfit.plants.mountain_car import MountainCar
-
     task = make_task("mountaincar")
     unbounded = Box((-np.inf,) * 2, (np.inf,) * 2)
     endless = dataclasses.replace(task, working=unbounded, goal=None, failure_regions=())
@@ -161,9 +160,7 @@ def mountaincar_timing(episodes: int) -> dict:
     evaluation = {
         c: _timed(MountainCar, c, lambda: evaluate(endless, controller)) for c in (True, False)
     }
-    overrides = yaml.safe_load(
-        (Path(__file__).parent / "configs" / "nfq-mountaincar.yaml").read_text()
-    )
+    overrides = copy.deepcopy(nfq_mountaincar.SETTING)
     trial = _learning_both_ways(
         MountainCar, {**overrides, "task": "mountaincar", "episodes": episodes, "seed": 0}
     )
@@ -182,12 +179,7 @@ def mountaincar_timing(episodes: int) -> dict:
 def quadrotor_timing(episodes: int) -> dict:
     """The first ``episodes`` episodes of the quadrotor study's ``NFQ delta precise`` learner
     (seed 0, its 20 PID episodes first) with the compiled quadrotor step and the numpy one."""
-    import runpy
-
-    from loopfit.plants.quadrotor import Quadrotor
-
-    study = runpy.run_path(str(Path(__file__).parent / "quadrotor_study.py"), run_name="speed")
-    task, settings = study["LEARNERS"]["NFQ delta precise"]
+    task, settings = quadrotor_study.LEARNERS["NFQ delta precise"]
     return {
         "learner": "NFQ delta precise",
         **_learning_both_ways(
@@ -272,6 +264,10 @@ def main() -> None:
         json.dumps(result, indent=2)
     )
     print(table(result))
+
+
+render = table
+"""The table of the stored results (the registry's renderer: :mod:`loopfit.bench.tables`)."""
 
 
 if __name__ == "__main__":

@@ -24,6 +24,9 @@ from pathlib import Path
 import numpy as np
 
 from loopfit.bench.executors import read_json, recorded, run_parallel, write_results
+from loopfit.bench.store import default_out
+from loopfit.experiment import LearnConfig, learn
+from loopfit.tasks import make_task
 
 SCHEDULES = {
     "epsilon 0.1": 0.1,
@@ -40,9 +43,6 @@ def run_trial(label: str, seed: int, episodes: int, out: str) -> dict:
 
 
 def _learn(label: str, seed: int, episodes: int, run_dir: Path) -> dict:
-    from loopfit.experiment import LearnConfig, learn
-    from loopfit.tasks import make_task
-
     config = LearnConfig(
         task="gym/Taxi",
         learner="qlearning",
@@ -122,7 +122,6 @@ def table(records: list[dict], episodes: int) -> str:
         finals = [r["tests"][-1] for r in records if r["schedule"] == label and r["tests"]]
         delivered = np.mean([t["delivered"] for t in finals]) if finals else float("nan")
         last.append(f"{delivered:.0f} delivered")
-    from loopfit.tasks import make_task
 
     n_starts = make_task("gym/Taxi").n_test_starts
     lines.append(f"| greedy test at the end (of {n_starts} starts) | " + " | ".join(last) + " |")
@@ -134,7 +133,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--episodes", type=int, default=10000)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--out", type=Path, default=Path("bench/results/online-taxi"))
+    parser.add_argument("--out", type=Path, default=default_out("online-taxi"))
     parser.add_argument("--quick", action="store_true", help="1 seed, 50 episodes")
     parser.add_argument("--report-only", action="store_true")
     args = parser.parse_args()
@@ -164,6 +163,11 @@ def _trial_dir(out: str, label: str, seed: int) -> Path:
 
 def _stored(label: str, seed: int, episodes: int, out: str) -> dict | None:
     return read_json(_trial_dir(out, label, seed) / "taxi.json")
+
+
+def render(results: dict) -> str:
+    """The table of the stored results (the registry's renderer: :mod:`loopfit.bench.tables`)."""
+    return table(results["trials"], results["episodes"])
 
 
 if __name__ == "__main__":

@@ -34,11 +34,24 @@ import numpy as np
 
 from loopfit.bench.executors import (
     finished_records,
+    random_episodes,
     read_json,
     recorded,
     run_parallel,
     write_results,
 )
+from loopfit.bench.scripts import nfq_pole_balancing
+from loopfit.bench.store import default_out
+from loopfit.learn import NFQ, NFQConfig, RpropConfig
+from loopfit.metrics import evaluate
+from loopfit.peers.env import (
+    PeerController,
+    PeerPolicy,
+    peer_environment,
+    prepare_or_skip,
+    write_peer_dataset,
+)
+from loopfit.tasks import make_task
 
 if TYPE_CHECKING:
     from loopfit.control.base import Controller
@@ -62,8 +75,6 @@ OF = 400  # Table 1's largest budget: the starts of every budget are the first o
 def _fit_ours(
     who: str, data: Transitions, task: Task, repetition: int, iterations: int
 ) -> Controller:
-    from loopfit.learn import NFQ, NFQConfig, RpropConfig
-
     nfq = NFQ(
         task,
         NFQConfig(hidden=HIDDEN[who], rprop=RpropConfig(epochs=300), reinitialise=True),
@@ -85,10 +96,6 @@ def run_trial(
     run_dir.mkdir(parents=True, exist_ok=True)
 
     def compute() -> dict:
-        from loopfit.bench.executors import random_episodes
-        from loopfit.metrics import evaluate
-        from loopfit.tasks import make_task
-
         started = time.perf_counter()
         task = make_task(TASK)
         data = random_episodes(task, repetition, episodes, of=OF)
@@ -100,13 +107,6 @@ def run_trial(
             record["fit_s"] = time.perf_counter() - fit_started
             ev = evaluate(task, controller, starts, stop_on_failure=False)
         else:
-            from loopfit.peers.env import (
-                PeerController,
-                PeerPolicy,
-                peer_environment,
-                write_peer_dataset,
-            )
-
             env = peer_environment("d3rlpy")
             dataset = write_peer_dataset(
                 run_dir / "dataset.npz", data, len(task.actions), task.gamma, task.failure_cost
@@ -132,9 +132,7 @@ def run_trial(
 
 def _paper() -> dict[int, int]:
     """NFQ 2005 Table 1's successes of 50 per budget, from the Table 1 script itself."""
-    import runpy
-
-    return runpy.run_path(str(Path(__file__).with_name("nfq_pole_balancing.py")))["PAPER"]
+    return nfq_pole_balancing.PAPER
 
 
 def table(results: dict) -> str:
@@ -193,7 +191,7 @@ def main() -> None:
     parser.add_argument("--iterations", type=int, default=20, help="loopfit NFQ iterations")
     parser.add_argument("--peer-steps", type=int, default=5000, help="d3rlpy gradient steps")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--out", type=Path, default=Path("bench/results/peers-pole-balancing"))
+    parser.add_argument("--out", type=Path, default=default_out("peers-pole-balancing"))
     parser.add_argument("--quick", action="store_true", help="1 repetition, 50 episodes")
     parser.add_argument("--report-only", action="store_true")
     args = parser.parse_args()
@@ -207,7 +205,6 @@ def main() -> None:
         args.out = args.out.with_name(args.out.name + "-quick")
     if min([args.repetitions, args.iterations, args.peer_steps, args.workers, *budgets]) < 1:
         parser.error("--repetitions, --budgets, --iterations, --peer-steps, --workers: >= 1")
-    from loopfit.peers.env import prepare_or_skip
 
     peers = [] if args.report_only else [w for w in learners if w.startswith("d3rlpy")]
     skipped = prepare_or_skip("d3rlpy", peers, args.quick)
@@ -242,6 +239,10 @@ def main() -> None:
         print(f"{who}: skipped ({why})")
     if trials:
         print(table(read_json(args.out / "results.json")))
+
+
+render = table
+"""The table of the stored results (the registry's renderer: :mod:`loopfit.bench.tables`)."""
 
 
 if __name__ == "__main__":

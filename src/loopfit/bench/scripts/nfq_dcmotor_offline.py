@@ -38,6 +38,15 @@ from pathlib import Path
 
 import numpy as np
 
+from loopfit.bench.executors import random_episodes, read_json, run_parallel, write_json
+from loopfit.bench.store import default_out, publish
+from loopfit.control.presets import pid_preset
+from loopfit.data.relabel import hindsight_set_points, relabel
+from loopfit.experiment.run import environment_info
+from loopfit.learn import NFQ, NFQConfig
+from loopfit.learn.fqe import rank_policies
+from loopfit.loop import run_episodes
+from loopfit.tasks import make_task
 from loopfit.tasks.costs import Tanh2Cost
 
 BUDGETS = (50, 25)
@@ -58,8 +67,6 @@ another tolerance parameter."""
 
 def tracking_figures(task_name: str, controller, n_starts: int) -> dict:
     """Mean |E| over all cycles and over each set-point's last 50 cycles; cycles outside."""
-    from loopfit.loop import run_episodes
-    from loopfit.tasks import make_task
 
     task = make_task(task_name)
     starts = task.test_start_states(n_starts)
@@ -104,10 +111,6 @@ def run_trial(
     ``fqe_iterations`` > 0 ranks the tested policies by Fitted Q Evaluation on the same data
     (:func:`loopfit.learn.fqe.rank_policies`) and records the estimates and the choice.
     """
-    from loopfit.bench.executors import random_episodes
-    from loopfit.data.relabel import hindsight_set_points, relabel
-    from loopfit.learn import NFQ, NFQConfig
-    from loopfit.tasks import make_task
 
     started = time.perf_counter()
     task = make_task("dcmotor-speed")
@@ -147,8 +150,6 @@ def run_trial(
         "iterations": tested,
     }
     if fqe_iterations:
-        from loopfit.learn.fqe import rank_policies
-
         fqe_started = time.perf_counter()
         starts = task.test_start_states(n_starts)
         ranking = rank_policies(task, data, policies, fqe_iterations, seed=seed, states=starts)
@@ -161,9 +162,6 @@ def run_trial(
 
 
 def pi_rows(n_starts: int) -> dict:
-    from loopfit.control.presets import pid_preset
-    from loopfit.tasks import make_task
-
     controller = pid_preset(make_task("dcmotor-speed"))
     return {
         "regulation": tracking_figures("dcmotor-speed", controller, n_starts),
@@ -252,16 +250,13 @@ def _add_choice_rows(rows: dict, budget: int, chosen_by_fqe: list[dict]) -> None
 
 
 def main() -> None:
-    from loopfit.bench.executors import read_json, run_parallel, write_json
-    from loopfit.experiment.run import environment_info
-
     parser = argparse.ArgumentParser(description="Seed 002 DC motor, offline NFQ against a PI")
     parser.add_argument("--trials", type=int, default=5)
     parser.add_argument("--iterations", default="30,60", help="iterations to test after")
     parser.add_argument("--hidden", default="20,20")
     parser.add_argument("--test-starts", type=int, default=200)
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--out", type=Path, default=Path("bench/results/nfq-dcmotor-offline"))
+    parser.add_argument("--out", type=Path, default=default_out("nfq-dcmotor-offline"))
     parser.add_argument(
         "--cost",
         choices=("minimum-time", "tanh2"),
@@ -362,8 +357,13 @@ def main() -> None:
 
     run_parallel(run_trial, jobs, args.workers, on_result=save)
     results = save()
+    publish(args.out)
     print(table(results))
     print(f"\nwritten: {path}")
+
+
+render = table
+"""The table of the stored results (the registry's renderer: :mod:`loopfit.bench.tables`)."""
 
 
 if __name__ == "__main__":

@@ -121,5 +121,9 @@ def main() -> None:
     summary_path.write_text(json.dumps(results, indent=2))
 
 
+render = table
+"""The table of the stored results (the registry's renderer: :mod:`loopfit.bench.tables`)."""
+
+
 if __name__ == "__main__":
     main()

@@ -24,6 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
+from loopfit.bench.executors import read_json, write_json
+from loopfit.bench.store import publish
+from loopfit.experiment.run import environment_info
+from loopfit.tasks import make_task
+
 
 def minimum_cycles(task, start: np.ndarray, horizon: int, switches: int = 3) -> int | None:
     """Fewest cycles to the goal over bang-bang sequences with up to ``switches`` switches
@@ -88,10 +93,6 @@ def table(results: dict) -> str:
 
 
 def main() -> None:
-    from loopfit.bench.executors import read_json, write_json
-    from loopfit.experiment.run import environment_info
-    from loopfit.tasks import make_task
-
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--starts", type=int, default=40, help="the first N test starts")
     parser.add_argument("--horizon", type=int, default=70, help="cycles searched per start")
@@ -141,7 +142,13 @@ def main() -> None:
         save()
     if len(minima) == stored_count:  # nothing new: the stored record gets this run's metadata
         save()
+    if path:
+        publish(args.out)
     print(summary(minima, args.horizon), f"({time.perf_counter() - started:.0f} s)")
+
+
+render = table
+"""The table of the stored results (the registry's renderer: :mod:`loopfit.bench.tables`)."""
 
 
 if __name__ == "__main__":

@@ -176,5 +176,9 @@ def table(result: dict) -> str:
     return "\n".join(lines)
 
 
+render = table
+"""The table of the stored results (the registry's renderer: :mod:`loopfit.bench.tables`)."""
+
+
 if __name__ == "__main__":
     main()

@@ -16,21 +16,42 @@ Seed 000 gives no table, only that its online neural RL controller took about 50
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from loopfit.bench.nfq_tables import main
+from loopfit.bench import nfq_tables
 
 PAPER = {  # seed 000, "Control of a chemical reaction by heating/cooling" (SPECS.md 3.3)
     "source": "seed 000 (online neural RL)",
     "first": {"episodes": "about 50,000"},
 }
 
-if __name__ == "__main__":
-    main(
+SETTING: dict = {
+    "gamma": 0.98,
+    "iterations_per_episode": 3,
+    "nfq": {
+        "reinitialise": True,
+        "hidden": [20, 20],
+        "q_form": "per_action",
+        "hidden_activation": "tanh",
+    },
+}
+"""The recorded setting, LearnConfig overrides (with its reasons in
+``bench/configs/nfq-cstr.yaml``; a test keeps the two equal)."""
+
+render = nfq_tables.render
+published_comparison = nfq_tables.published_comparison
+
+
+def main() -> None:
+    """The protocol's command line (:func:`loopfit.bench.nfq_tables.main`)."""
+    nfq_tables.main(
         "nfq-cstr",
         "cstr-temperature",
         PAPER,
         default_episodes=100,
         default_trials=5,
-        default_config=Path(__file__).parent / "configs" / "nfq-cstr.yaml",
+        setting=SETTING,
+        setting_file="bench/configs/nfq-cstr.yaml",
     )
+
+
+if __name__ == "__main__":
+    main()

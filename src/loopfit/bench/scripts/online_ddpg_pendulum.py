@@ -26,14 +26,17 @@ from pathlib import Path
 import numpy as np
 
 from loopfit.bench.executors import recorded, run_parallel, write_results
+from loopfit.bench.store import default_out
+from loopfit.experiment import LearnConfig, RunDirectory, learn
+from loopfit.metrics import evaluate
+from loopfit.peers.sb3 import SB3_CONTINUOUS, SB3Controller, sb3_continuous
+from loopfit.tasks import make_task
 
 TASK = "pendulum-swingup"
 GAMMAS = (0.99, 0.999)
 
 
 def _test_return(task, controller) -> float:
-    from loopfit.metrics import evaluate
-
     return -evaluate(task, controller).mean_cost
 
 
@@ -43,9 +46,6 @@ def run_ours(gamma: float, seed: int, episodes: int, out: str) -> dict:
 
 
 def _learn(gamma: float, seed: int, episodes: int, run_dir: Path) -> dict:
-    from loopfit.experiment import LearnConfig, RunDirectory, learn
-    from loopfit.tasks import make_task
-
     started = time.perf_counter()
     config = LearnConfig(
         task=TASK,
@@ -72,9 +72,6 @@ def _learn(gamma: float, seed: int, episodes: int, run_dir: Path) -> dict:
 def run_peer(algorithm: str, gamma: float, seed: int, episodes: int, out: str) -> dict:
     """Stable-Baselines3's ``algorithm`` (ddpg, td3, sac) on Pendulum-v1, same steps, tested."""
     import gymnasium
-
-    from loopfit.peers.sb3 import SB3Controller, sb3_continuous
-    from loopfit.tasks import make_task
 
     learner = sb3_continuous(algorithm)
     from stable_baselines3.common.noise import NormalActionNoise
@@ -171,13 +168,12 @@ def main() -> None:
     parser.add_argument(
         "--peer-seeds", type=int, default=None, help="seeds of the peers (default: --seeds)"
     )
-    parser.add_argument("--out", type=Path, default=Path("bench/results/online-ddpg-pendulum"))
+    parser.add_argument("--out", type=Path, default=default_out("online-ddpg-pendulum"))
     parser.add_argument("--quick", action="store_true", help="1 seed, 3 episodes")
     args = parser.parse_args()
     if args.quick:
         args.seeds, args.episodes = 1, 3
         args.out = args.out.with_name(args.out.name + "-quick")
-    from loopfit.peers.sb3 import SB3_CONTINUOUS
 
     peers = [p for p in args.peers.split(",") if p]
     if set(peers) - set(SB3_CONTINUOUS):
@@ -204,6 +200,11 @@ def main() -> None:
         print(f"{error['key']}: FAILED {error['error']}")
     if trials:
         print(table(trials))
+
+
+def render(results: dict) -> str:
+    """The table of the stored results (the registry's renderer: :mod:`loopfit.bench.tables`)."""
+    return table(results["trials"])
 
 
 if __name__ == "__main__":

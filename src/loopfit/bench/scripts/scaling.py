@@ -26,6 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
+from loopfit.bench.executors import write_json
+from loopfit.bench.store import default_out, publish
+from loopfit.experiment.run import environment_info
+from loopfit.report.figures import _subplots, save_figure
+
 
 def per_trial_seconds(results: dict) -> list[float]:
     """The wall time of each trial as a protocol stores it (``trial_wall_s`` or per trial)."""
@@ -72,8 +77,6 @@ def table(results: dict) -> str:
 
 
 def figure(results: dict, out: Path) -> Path:
-    from loopfit.report.figures import _subplots, save_figure
-
     rows = results["rows"]
     workers = np.array([r["workers"] for r in rows])
     wall = np.array([r["wall_s"] for r in rows])
@@ -92,14 +95,11 @@ def figure(results: dict, out: Path) -> Path:
 
 
 def main() -> None:
-    from loopfit.bench.executors import write_json
-    from loopfit.experiment.run import environment_info
-
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--protocol", default="nfq-pole-balancing")
     parser.add_argument("--trials", type=int, default=8)
     parser.add_argument("--workers-list", default="1,2")
-    parser.add_argument("--out", type=Path, default=Path("bench/results/scaling"))
+    parser.add_argument("--out", type=Path, default=default_out("scaling"))
     parser.add_argument("--quick", action="store_true", help="2 trials of a 2-episode run")
     args, extra = parser.parse_known_args()
     if args.quick:
@@ -123,8 +123,13 @@ def main() -> None:
         "rows": rows,
     }
     write_json(args.out / "results.json", results)
+    publish(args.out)
     figure(results, args.out / "scaling")
     print(table(results))
+
+
+render = table
+"""The table of the stored results (the registry's renderer: :mod:`loopfit.bench.tables`)."""
 
 
 if __name__ == "__main__":

@@ -16,9 +16,7 @@ best NFQ with discrete actions after 364 episodes (at most 500).
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from loopfit.bench.nfq_tables import main
+from loopfit.bench import nfq_tables
 
 PAPER = {  # seed 000, "Double cart pole: results" (SPECS.md 3.3)
     "source": "seed 000 (NFQ 364, NFQCA 136)",
@@ -26,12 +24,29 @@ PAPER = {  # seed 000, "Double cart pole: results" (SPECS.md 3.3)
     "best": {"episodes": "248 (NFQCA)"},
 }
 
-if __name__ == "__main__":
-    main(
+SETTING: dict = {
+    "iterations_per_episode": 2,
+    "nfq": {"hidden": [20, 20], "reinitialise": True, "hint_to_goal_repeat": 0},
+}
+"""The recorded setting, LearnConfig overrides (with its reasons in
+``bench/configs/nfq-double-cartpole.yaml``; a test keeps the two equal)."""
+
+render = nfq_tables.render
+published_comparison = nfq_tables.published_comparison
+
+
+def main() -> None:
+    """The protocol's command line (:func:`loopfit.bench.nfq_tables.main`)."""
+    nfq_tables.main(
         "nfq-double-cartpole",
         "double-cartpole-balance",
         PAPER,
         default_episodes=500,
         default_trials=5,
-        default_config=Path(__file__).parent / "configs" / "nfq-double-cartpole.yaml",
+        setting=SETTING,
+        setting_file="bench/configs/nfq-double-cartpole.yaml",
     )
+
+
+if __name__ == "__main__":
+    main()

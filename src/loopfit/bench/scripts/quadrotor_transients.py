@@ -33,6 +33,12 @@ from pathlib import Path
 import numpy as np
 
 from loopfit.bench.executors import write_results
+from loopfit.bench.store import default_out
+from loopfit.control.presets import HOVER_PWM, pid_preset
+from loopfit.experiment.compare import compare
+from loopfit.metrics import response_metrics, smaller, total_variation, trajectory_metrics
+from loopfit.tasks import make_task
+from loopfit.tasks.quadrotor import PWM_INCREMENTS
 
 HOVER_HOLD_PWM = 121.0
 """The pwm that holds each case's start state and ends every pulse (the study's hover pwm)."""
@@ -79,9 +85,6 @@ def fly(task, start: np.ndarray, pwm: np.ndarray) -> np.ndarray:
 
 def pid_figures(task) -> list[dict]:
     """The GA-tuned PID's figures in the three cases (as the quadrotor study computes them)."""
-    from loopfit.control.presets import HOVER_PWM, pid_preset
-    from loopfit.experiment.compare import compare
-    from loopfit.metrics import trajectory_metrics
 
     (row,) = compare(task, {"PID": pid_preset(task)})
     metrics = trajectory_metrics(task, row.trajectories, "z_err", 0.0, input_before=HOVER_PWM)
@@ -90,7 +93,6 @@ def pid_figures(task) -> list[dict]:
 
 def search_case(task, start: np.ndarray, pid: dict, grid_axes: tuple, rate: float) -> dict:
     """The two extreme pulses of one case (see the module docstring)."""
-    from loopfit.metrics import response_metrics, smaller, total_variation
 
     pwm, grid = pulses(*grid_axes, rate=rate, cycles=task.test_cycles)
     z = fly(task, start, pwm)
@@ -177,11 +179,8 @@ def table(rows: list[dict]) -> str:
 
 
 def main() -> None:
-    from loopfit.tasks import make_task
-    from loopfit.tasks.quadrotor import PWM_INCREMENTS
-
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default="bench/results/quadrotor-transients")
+    parser.add_argument("--out", default=default_out("quadrotor-transients"))
     parser.add_argument("--quick", action="store_true", help="a coarse grid (a smoke test)")
     args = parser.parse_args()
     started = time.perf_counter()
@@ -201,6 +200,11 @@ def main() -> None:
         rows,
         started,
     )
+
+
+def render(results: dict) -> str:
+    """The table of the stored results (the registry's renderer: :mod:`loopfit.bench.tables`)."""
+    return table(results["trials"])
 
 
 if __name__ == "__main__":

@@ -16,21 +16,39 @@ are not given, ours are Quanser's MAGLEV (:mod:`loopfit.plants.maglev`).
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from loopfit.bench.nfq_tables import main
+from loopfit.bench import nfq_tables
 
 PAPER = {  # seed 000, "Magnetic Floating: results" (SPECS.md 3.3)
     "source": "seed 000 (NFQCA)",
     "first": {"episodes": "90 (good)", "time_s": "< 1 min"},
 }
 
-if __name__ == "__main__":
-    main(
+SETTING: dict = {
+    "learner": "nfqca",
+    "gamma": 0.95,
+    "iterations_per_episode": 1,
+    "epsilon": 0.0,
+    "options": {"critic_hidden": [15, 20], "actor_hidden": [15], "reinitialise": True},
+}
+"""The recorded setting, LearnConfig overrides (with its reasons in
+``bench/configs/nfqca-maglev.yaml``; a test keeps the two equal)."""
+
+render = nfq_tables.render
+published_comparison = nfq_tables.published_comparison
+
+
+def main() -> None:
+    """The protocol's command line (:func:`loopfit.bench.nfq_tables.main`)."""
+    nfq_tables.main(
         "nfqca-maglev",
         "maglev-regulator",
         PAPER,
         default_episodes=100,
         default_trials=5,
-        default_config=Path(__file__).parent / "configs" / "nfqca-maglev.yaml",
+        setting=SETTING,
+        setting_file="bench/configs/nfqca-maglev.yaml",
     )
+
+
+if __name__ == "__main__":
+    main()

@@ -44,6 +44,15 @@ from pathlib import Path
 
 import numpy as np
 
+from loopfit.bench.executors import random_episodes, read_json, run_parallel, write_json
+from loopfit.bench.store import default_out, publish
+from loopfit.experiment.run import environment_info
+from loopfit.learn import NFQ, NFQConfig, RpropConfig
+from loopfit.learn.fqe import rank_policies
+from loopfit.learn.registry import learner_config, make_learner
+from loopfit.metrics import evaluate
+from loopfit.tasks import make_task
+
 PAPER = {50: 23, 100: 44, 150: 48, 200: 50, 300: 50, 400: 50}  # successes of 50 (Table 1)
 BUDGETS = (50, 100, 150, 200, 300, 400)
 NFQ_OPTIONS: dict = {"reinitialise": True}
@@ -67,11 +76,6 @@ def run_trial(
     """NFQ on ``episodes`` random episodes of repetition ``repetition``; test at checkpoints,
     and with ``test_every_iteration`` also after every iteration until a policy succeeds;
     ``fqe_iterations`` > 0 ranks the checkpoints' policies by Fitted Q Evaluation."""
-    from loopfit.bench.executors import random_episodes
-    from loopfit.learn import NFQ, NFQConfig, RpropConfig
-    from loopfit.learn.registry import make_learner
-    from loopfit.metrics import evaluate
-    from loopfit.tasks import make_task
 
     started = time.perf_counter()
     task = make_task("pole-balance")
@@ -99,8 +103,6 @@ def run_trial(
     first = min((i for i, ok in successes.items() if ok), default=None)
     fqe = {}
     if fqe_iterations:
-        from loopfit.learn.fqe import rank_policies
-
         fqe_started = time.perf_counter()
         ranking = rank_policies(task, data, candidates, fqe_iterations, seed=repetition)
         chosen = int(ranking[0][0])
@@ -206,9 +208,6 @@ def summarise(records: list[dict], budgets: tuple[int, ...], repetitions: int) -
 
 
 def main() -> None:
-    from loopfit.bench.executors import read_json, run_parallel, write_json
-    from loopfit.experiment.run import environment_info
-
     parser = argparse.ArgumentParser(description="NFQ 2005 Table 1, pole balancing")
     parser.add_argument("--repetitions", type=int, default=50)
     parser.add_argument("--iterations", type=int, default=20)
@@ -239,7 +238,7 @@ def main() -> None:
         help=f"episode budgets to run, comma-separated, of {', '.join(map(str, BUDGETS))}",
     )
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--out", type=Path, default=Path("bench/results/nfq-pole-balancing"))
+    parser.add_argument("--out", type=Path, default=default_out("nfq-pole-balancing"))
     parser.add_argument("--quick", action="store_true", help="2 repetitions, 50 and 100 episodes")
     parser.add_argument("--report-only", action="store_true")
     args = parser.parse_args()
@@ -281,8 +280,6 @@ def main() -> None:
             f"{args.nfqca_options!r}"
         )
     if nfqca_options:
-        from loopfit.learn.registry import learner_config
-
         try:
             learner_config("nfqca", nfqca_options)
         except (TypeError, ValueError) as e:
@@ -349,8 +346,13 @@ def main() -> None:
         print(f"{len(jobs)} trials to run ({len(done)} found finished)", flush=True)
         run_parallel(run_trial, jobs, args.workers, on_result=save)
     results = save()
+    publish(args.out)
     print(table(results))
     print(f"\nwritten: {path}; wall time {results['wall_s']:.0f} s on {args.workers} workers")
+
+
+render = table
+"""The table of the stored results (the registry's renderer: :mod:`loopfit.bench.tables`)."""
 
 
 if __name__ == "__main__":

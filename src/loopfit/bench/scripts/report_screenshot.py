@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from loopfit.report.reports import write_report
+
 BROWSERS = ("chromium", "chromium-browser", "google-chrome")
 FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars")
 
@@ -118,8 +120,6 @@ def main() -> None:
     args = parser.parse_args()
     report = args.run / "report.html"
     if args.rewrite or not report.exists():
-        from loopfit.report.reports import write_report
-
         report = write_report(args.run)
     result = check(report, args.out)
     print(json.dumps(result, indent=2))

@@ -23,6 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from loopfit.bench.executors import read_json, recorded, run_parallel, write_results
+from loopfit.bench.store import default_out
+from loopfit.experiment import LearnConfig, learn
 
 TASK = "cartpole-balance-200"
 VARIANTS = {"normalised returns": True, "raw returns": False}
@@ -37,8 +39,6 @@ def run_trial(label: str, seed: int, episodes: int, out: str) -> dict:
 
 
 def _learn(label: str, seed: int, episodes: int, run_dir: Path) -> dict:
-    from loopfit.experiment import LearnConfig, learn
-
     config = LearnConfig(
         task=TASK,
         learner="reinforce",
@@ -107,7 +107,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--episodes", type=int, default=2000)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--out", type=Path, default=Path("bench/results/online-reinforce-cartpole"))
+    parser.add_argument("--out", type=Path, default=default_out("online-reinforce-cartpole"))
     parser.add_argument("--quick", action="store_true", help="1 seed, 20 episodes")
     parser.add_argument("--report-only", action="store_true")
     args = parser.parse_args()
@@ -131,6 +131,11 @@ def main() -> None:
     settings = {"seeds": args.seeds, "episodes": args.episodes}
     trials = write_results(args.out, "online-reinforce-cartpole", settings, records, started)
     print(table(trials))
+
+
+def render(results: dict) -> str:
+    """The table of the stored results (the registry's renderer: :mod:`loopfit.bench.tables`)."""
+    return table(results["trials"])
 
 
 if __name__ == "__main__":

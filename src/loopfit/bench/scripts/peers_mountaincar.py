@@ -25,6 +25,7 @@ Wall time per trial is measured in the same run on the same machine.
 from __future__ import annotations
 
 import argparse
+import copy
 import dataclasses
 import os
 import time
@@ -39,21 +40,28 @@ from loopfit.bench.executors import (
     run_parallel,
     write_results,
 )
+from loopfit.bench.nfq_tables import run_trial as table_trial
+from loopfit.bench.scripts import nfq_mountaincar
+from loopfit.bench.store import default_out
+from loopfit.control import RandomController
+from loopfit.data.transitions import Transitions
+from loopfit.loop import run_episodes
+from loopfit.metrics import evaluate
+from loopfit.peers.env import (
+    PeerController,
+    PeerPolicy,
+    peer_environment,
+    prepare_or_skip,
+    write_peer_dataset,
+)
+from loopfit.tasks import make_task
 
 LEARNERS = ("loopfit-nfq", "mushroom-fqi")
 TASK = "mountaincar"
-NFQ_CONFIG = Path(__file__).parent / "configs" / "nfq-mountaincar.yaml"
 PAPER = {"first_episodes": 70.95, "best_cost": 28.7}  # NFQ 2005 Table 2 (SPECS.md 3.1)
 
 
 def _run_fqi(seed: int, episodes: int, run_dir: Path, fqi_iterations: int) -> dict:
-    from loopfit.control import RandomController
-    from loopfit.data.transitions import Transitions
-    from loopfit.loop import run_episodes
-    from loopfit.metrics import evaluate
-    from loopfit.peers.env import PeerController, PeerPolicy, peer_environment, write_peer_dataset
-    from loopfit.tasks import make_task
-
     task = make_task(TASK)
     env = peer_environment("mushroom")
     rng = np.random.default_rng(seed)
@@ -107,11 +115,7 @@ def _run_fqi(seed: int, episodes: int, run_dir: Path, fqi_iterations: int) -> di
 
 
 def _run_nfq(seed: int, episodes: int, run_dir: Path) -> dict:
-    import yaml
-
-    from loopfit.bench.nfq_tables import run_trial as table_trial
-
-    overrides = yaml.safe_load(NFQ_CONFIG.read_text()) or {}
+    overrides = copy.deepcopy(nfq_mountaincar.SETTING)
     summary = table_trial(TASK, seed, episodes, str(run_dir), overrides)["summary"]
 
     def point(record: dict | None) -> dict | None:
@@ -179,7 +183,7 @@ def main() -> None:
     parser.add_argument("--learners", default=",".join(LEARNERS))
     parser.add_argument("--fqi-iterations", type=int, default=50)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--out", type=Path, default=Path("bench/results/peers-mountaincar"))
+    parser.add_argument("--out", type=Path, default=default_out("peers-mountaincar"))
     parser.add_argument("--quick", action="store_true", help="1 trial, 3 episodes")
     parser.add_argument("--report-only", action="store_true")
     args = parser.parse_args()
@@ -192,7 +196,6 @@ def main() -> None:
         args.out = args.out.with_name(args.out.name + "-quick")
     if min(args.trials, args.episodes, args.fqi_iterations, args.workers) < 1:
         parser.error("--trials, --episodes, --fqi-iterations and --workers must be >= 1")
-    from loopfit.peers.env import prepare_or_skip
 
     peers = [] if args.report_only else [w for w in learners if w == "mushroom-fqi"]
     skipped = prepare_or_skip("mushroom", peers, args.quick)
@@ -224,6 +227,10 @@ def main() -> None:
         print(f"{who}: skipped ({why})")
     if trials:
         print(table(read_json(args.out / "results.json")))
+
+
+render = table
+"""The table of the stored results (the registry's renderer: :mod:`loopfit.bench.tables`)."""
 
 
 if __name__ == "__main__":
