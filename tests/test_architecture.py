@@ -36,12 +36,7 @@ EXCLUDED = ("loopfit.peers.workers",)
 PENDING: frozenset[str] = frozenset(
     {
         # the restructuring in progress removes these; the list must end empty
-        "loopfit.report.reports",
         "loopfit.tasks.gym_env",
-        "loopfit.bench.nfq_tables",
-        "loopfit.bench.executors",
-        "loopfit.bench.tables",
-        "loopfit.bench.tune",
         "loopfit.experiment.run",
     }
 )

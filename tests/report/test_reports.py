@@ -1,4 +1,5 @@
-"""report.html of runs, comparisons and benchmarks: produced, valid and self-contained."""
+"""report.html of runs and comparisons: produced, valid and self-contained (benchmarks:
+tests/bench/test_report.py)."""
 
 from __future__ import annotations
 
@@ -102,29 +103,6 @@ def test_comparison_and_cli_reports(pole_run, tmp_path):
     assert missing.exit_code != 0 and "config.yaml" in missing.output
 
 
-def test_benchmark_report_uses_the_scripts_table_and_the_published_figure(tmp_path):
-    results = {
-        "benchmark": "nfq-pole-balancing",
-        "date": "2026-12-14",
-        "budgets": [50, 100],
-        "rows": {
-            "50": {"trials": 4, "final": 3, "any": 4, "mean_transitions": 400.0},
-            "100": {"trials": 4, "final": 4, "any": 4, "mean_transitions": 800.0},
-        },
-        "per_trial": [{"repetition": 0, "episodes": 50, "final_success": True, "wall_s": 1.5}],
-        "environment": {"python": "3.11"},
-        "wall_s": 12.0,
-    }
-    folder = tmp_path / "nfq-pole-balancing"
-    folder.mkdir()
-    (folder / "results.json").write_text(json.dumps(results))
-    text = write_report(folder).read_text()
-    _self_contained(text)
-    assert "NFQ 2005 (paper)" in text and "3/4 (75%)" in text  # the script's own table
-    assert (folder / "plots" / "published.png").exists()
-    assert "Protocol" in text and "Trials (1)" in text
-
-
 def test_every_report_variable_pair_exists_for_its_plant():
     from loopfit.tasks import make_task, task_names
 
@@ -144,7 +122,8 @@ def test_report_renders_with_its_images_in_headless_chromium(pole_run, tmp_path)
     completed = subprocess.run(
         [
             sys.executable,
-            str(ROOT / "bench" / "report_screenshot.py"),
+            "-m",
+            "loopfit.bench.scripts.report_screenshot",
             "--run",
             str(pole_run),
             "--out",

@@ -1,4 +1,9 @@
-"""`loopfit report`, and the plots and report that `learn` and `compare` write."""
+"""`loopfit report`, and the plots and report that `learn` and `compare` write.
+
+The command dispatches through :func:`loopfit.bench.report.write_report`: a benchmark's
+results have their page there, a run directory or a comparison folder is handed on to
+:mod:`loopfit.report.reports`.
+"""
 
 from __future__ import annotations
 
@@ -7,11 +12,11 @@ from typing import Annotated
 
 import typer
 
+from loopfit.bench.report import write_report
 from loopfit.cli.common import console, fail, single_thread
 from loopfit.control.baselines import baseline_controllers
 from loopfit.experiment import LearnConfig, RunDirectory
 from loopfit.report import plot_learning_curve, plot_test_trajectories
-from loopfit.report.reports import write_report
 from loopfit.tasks import make_task
 
 

@@ -1,10 +1,11 @@
-"""``report.html`` for a run directory, a comparison folder or a benchmark's results.
+"""``report.html`` for a run directory or a comparison folder.
 
 :func:`write_report` picks the kind from what the folder holds: ``config.yaml`` (a learning
-run, :func:`write_run_report`), ``comparison.json`` (``loopfit compare``,
-:func:`write_comparison_report`) or ``results.json`` / a ``*.json`` with a ``"benchmark"``
-key (``loopfit bench``, :func:`write_benchmark_report`). Each page is self-contained (see
-:mod:`loopfit.report.html`); its pictures are also kept as PNG and SVG under ``plots/``.
+run, :func:`write_run_report`) or ``comparison.json`` (``loopfit compare``,
+:func:`write_comparison_report`). A benchmark's results have their page in
+:mod:`loopfit.bench.report` (the benchmarks stand on this layer, not the other way). Each page
+is self-contained (see :mod:`loopfit.report.html`); its pictures are also kept as PNG and SVG
+under ``plots/``.
 """
 
 from __future__ import annotations
@@ -16,8 +17,18 @@ from typing import Any
 
 import numpy as np
 
-from loopfit.bench.tables import bench_function, bench_module, script_table
-from loopfit.report.html import Page, markdown_table
+from loopfit.control.baselines import baseline_controllers
+from loopfit.data.store import read_transitions
+from loopfit.experiment import LearnConfig, RunDirectory
+from loopfit.experiment.compare import compare
+from loopfit.report.animation import animate_trajectory, has_picture
+from loopfit.report.html import Page
+from loopfit.report.plots import (
+    plot_comparison,
+    plot_learning_curves,
+    plot_transitions,
+    plot_value_map,
+)
 
 MAP_VARIABLES: dict[str, tuple[str, str]] = {
     "cartpole": ("theta", "theta_dot"),
@@ -41,22 +52,15 @@ a report should take seconds; the run's own evaluation on the full test set is b
 
 
 def write_report(path: str | Path, out: str | Path | None = None) -> Path:
-    """Write the report of whatever ``path`` holds; returns the page's path."""
+    """Write the report of the run or comparison in ``path``; returns the page's path."""
     path = Path(path)
-    if path.is_file() and path.suffix == ".json":
-        return write_benchmark_report(path, out)
     if not path.is_dir():
-        raise FileNotFoundError(f"{path} is neither a folder nor a benchmark results .json file")
+        raise FileNotFoundError(f"{path} is not a folder (a run directory or a comparison)")
     if (path / "config.yaml").exists():
         return write_run_report(path, out)
     if (path / "comparison.json").exists():
         return write_comparison_report(path, out)
-    if (path / "results.json").exists():
-        return write_benchmark_report(path / "results.json", out)
-    raise FileNotFoundError(
-        f"{path} holds no run (config.yaml), comparison (comparison.json) or benchmark "
-        "results (results.json)"
-    )
+    raise FileNotFoundError(f"{path} holds no run (config.yaml) or comparison (comparison.json)")
 
 
 def map_variables(task: Any) -> tuple[str, str] | None:
@@ -77,17 +81,6 @@ def write_run_report(
 ) -> Path:
     """The report of a learning run: configuration, statistics beside the baselines, the
     learning curve, test trajectories, the value map, the data and an animation."""
-    from loopfit.control.baselines import baseline_controllers
-    from loopfit.data.store import read_transitions
-    from loopfit.experiment import LearnConfig, RunDirectory
-    from loopfit.experiment.compare import compare
-    from loopfit.report.animation import animate_trajectory, has_picture
-    from loopfit.report.plots import (
-        plot_comparison,
-        plot_learning_curves,
-        plot_transitions,
-        plot_value_map,
-    )
 
     run = RunDirectory(run_dir)
     if not run.config.exists():
@@ -263,57 +256,6 @@ def write_comparison_report(folder: str | Path, out: str | Path | None = None) -
     return page.write(out or folder / "report.html")
 
 
-def write_benchmark_report(results: str | Path, out: str | Path | None = None) -> Path:
-    """The report of a benchmark's stored results: settings, its table, figures, trials."""
-    results = Path(results)
-    data = json.loads(results.read_text())
-    name = data.get("benchmark", results.stem)
-    folder = results.parent
-    page = Page(
-        f"Benchmark {name}",
-        f"{results} - recorded {data.get('date', '?')} - report written {_stamp()}",
-    )
-    module = bench_module(name)
-    if module is not None and module.get("__doc__"):
-        page.heading("Protocol")
-        page.pre(module["__doc__"].strip())
-    page.heading("Results")
-    text = script_table(module, data)
-    if text:
-        page.raw(markdown_table(text))
-    else:
-        page.note("The benchmark script's table could not be rendered from these results.")
-    target = Path(
-        out
-        or (
-            folder / "report.html"
-            if results.name == "results.json"
-            else results.with_suffix(".html")
-        )
-    )
-    figure = _published_figure(module, data, target.parent / "plots", name)
-    if figure is not None:
-        page.image(figure, "loopfit beside the published figure.")
-    for picture in sorted(folder.glob("*.png")):
-        page.image(picture, picture.stem)
-    trials = data.get("per_trial") or data.get("trials")
-    if isinstance(trials, list) and trials and isinstance(trials[0], dict):
-        page.heading(f"Trials ({len(trials)})")
-        columns = [k for k, v in trials[0].items() if _is_scalar(v)]
-        page.table(columns, [[_cell(t.get(c)) for c in columns] for t in trials])
-    if data.get("errors"):
-        page.heading("Failed trials")
-        page.pre(json.dumps(data["errors"], indent=2))
-    page.heading("Settings and machine")
-    scalars = {k: v for k, v in data.items() if _is_scalar(v)}
-    page.table(("setting", "value"), [(k, _cell(v)) for k, v in scalars.items()])
-    for key in ("settings", "overrides", "environment"):
-        if isinstance(data.get(key), dict):
-            page.paragraph(key)
-            page.pre(json.dumps(data[key], indent=2))
-    return page.write(target)
-
-
 def _stored_learner(run: Any) -> tuple[Any, str] | None:
     """The run's learner holding its best (else latest) networks and which those are, or
     ``None`` without any (the same fallback as ``RunDirectory.load_controller("best")``)."""
@@ -352,32 +294,10 @@ def _map_bounds(
     return bounds
 
 
-def _is_scalar(value: object) -> bool:
-    return isinstance(value, str | int | float | bool) or value is None
-
-
 def _cell(value: object) -> str:
     if isinstance(value, float):
         return f"{value:.4g}" if np.isfinite(value) else str(value)
     return "" if value is None else str(value)
-
-
-def _published_figure(module: dict | None, data: dict, folder: Path, name: str) -> Path | None:
-    """The bench script's ``published_comparison(results)`` rows as a figure, if it has one."""
-    from loopfit.report.plots import plot_benchmark_vs_published
-
-    function = bench_function(module, "published_comparison")
-    if function is None:
-        return None
-    rows, ylabel = function(data)
-    if not rows:
-        return None
-    return plot_benchmark_vs_published(
-        rows,
-        folder / "published",
-        title=f"{name}: loopfit beside the published figure",
-        ylabel=ylabel,
-    )
 
 
 def _checked_cost(cost: float | None) -> str:
