@@ -13,7 +13,7 @@ set's +-0.3 V per cycle.
 
 ``--cost tanh2`` relearns from the same data with the tanh^2 cost on the speed error
 (:data:`TANH2_COST`) and ``--hindsight N`` adds N hindsight set-point copies of every episode;
-the recorded run with both is ``bench/results/nfq-dcmotor-offline-tanh2-hindsight``.
+the recorded run with both is ``bench/results/nfq-dcmotor-offline-tanh2-hindsight.json``.
 
 ``--fqe N`` chooses one of the tested iterations without the plant: Fitted Q Evaluation
 (:mod:`loopfit.learn.fqe`, N iterations) estimates each tested policy's path cost from the same

@@ -1,7 +1,7 @@
 """Seed 000's double cart-pole: NFQ (discrete voltages) or NFQCA, episodes until it balances.
 
 Run with ``loopfit bench nfq-double-cartpole [--trials 5] [--episodes 500] [--workers 2]
-[--config bench/configs/nfqca-double-cartpole.yaml --out bench/results/nfqca-double-cartpole]``
+[--config bench/configs/nfqca-double-cartpole.yaml --out bench/store/nfqca-double-cartpole]``
 (then ``--report-only``); the default setting is ``bench/configs/nfq-double-cartpole.yaml``.
 Protocol: the iterative-table protocol (:mod:`loopfit.bench.nfq_tables`) on
 ``double-cartpole-balance``: greedy 200-cycle training episodes from x in [-0.1, 0.1] m,

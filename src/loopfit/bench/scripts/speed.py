@@ -1,9 +1,9 @@
 """Speed benchmarks: NFQ iteration (300 Rprop epochs) and batched policy evaluation.
 
-Run with ``loopfit bench speed`` (or ``python bench/speed.py``). Every figure is measured on one
-core (one torch thread) in the same process, beside a plain eager PyTorch loop (``nn.Sequential``
-of ``nn.Linear`` + ``nn.Sigmoid``, autograd, ``torch.optim.Rprop``) doing the same arithmetic,
-so the ratio holds across machines even where the seconds do not.
+Run with ``loopfit bench speed`` (or ``python -m loopfit.bench.scripts.speed``). Every figure
+is measured on one core (one torch thread) in the same process, beside a plain eager PyTorch
+loop (``nn.Sequential`` of ``nn.Linear`` + ``nn.Sigmoid``, autograd, ``torch.optim.Rprop``)
+doing the same arithmetic, so the ratio holds across machines even where the seconds do not.
 
 Writes ``bench/results/speed.json`` and prints a Markdown table.
 """

@@ -1,7 +1,7 @@
 """Plant throughput: cart-pole state-steps per second, loopfit beside Gymnasium CartPole-v1.
 
-Run with ``loopfit bench throughput`` (or ``python bench/throughput.py``). In one process, on one
-core, with the same explicit Euler update (Gymnasium's ``tau = 0.02``):
+Run with ``loopfit bench throughput`` (or ``python -m loopfit.bench.scripts.throughput``). In
+one process, on one core, with the same explicit Euler update (Gymnasium's ``tau = 0.02``):
 
 * loopfit ``CartPole(integrator=Integrator("euler", 1)).step`` on a batch of B states, and the
   RK4 default (10 substeps, 40 derivative evaluations per step) beside it;
