@@ -1,0 +1,274 @@
+"""Speed benchmarks: NFQ iteration (300 Rprop epochs) and batched policy evaluation.
+
+Run with ``loopfit bench speed`` (or ``python -m loopfit.bench.scripts.speed``). Every figure
+is measured on one core (one torch thread) in the same process, beside a plain eager PyTorch
+loop (``nn.Sequential`` of ``nn.Linear`` + ``nn.Sigmoid``, autograd, ``torch.optim.Rprop``)
+doing the same arithmetic, so the ratio holds across machines even where the seconds do not.
+
+Writes ``bench/results/speed.json`` and prints a Markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import dataclasses
+import json
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from loopfit.bench.scripts import nfq_mountaincar, quadrotor_study
+from loopfit.experiment import LearnConfig, learn
+from loopfit.experiment.run import environment_info
+from loopfit.learn import MLP, MLPSpec, RpropConfig, RpropFitter
+from loopfit.learn.nfq import GreedyQController
+from loopfit.metrics import evaluate
+from loopfit.plants.mountain_car import MountainCar
+from loopfit.plants.quadrotor import Quadrotor
+from loopfit.tasks import Box, make_task
+
+
+def _eager_reference(
+    inputs: np.ndarray, targets: np.ndarray, hidden: tuple[int, ...], epochs: int
+) -> float:
+    sizes = (inputs.shape[1], *hidden, 1)
+    layers: list[torch.nn.Module] = []
+    for i, o in zip(sizes[:-1], sizes[1:], strict=True):
+        layers += [torch.nn.Linear(i, o), torch.nn.Sigmoid()]
+    net = torch.nn.Sequential(*layers)
+    x = torch.as_tensor(inputs, dtype=torch.float32)
+    y = torch.as_tensor(targets, dtype=torch.float32).reshape(-1, 1)
+    opt = torch.optim.Rprop(net.parameters(), lr=0.1, etas=(0.5, 1.2), step_sizes=(1e-6, 50))
+    start = time.perf_counter()
+    for _ in range(epochs):
+        opt.zero_grad()
+        torch.nn.functional.mse_loss(net(x), y).backward()
+        opt.step()
+    return time.perf_counter() - start
+
+
+def _ours(inputs: np.ndarray, targets: np.ndarray, hidden: tuple[int, ...], epochs: int) -> float:
+    net = MLP(MLPSpec(inputs.shape[1], hidden), torch.Generator().manual_seed(0))
+    net.set_input_scaling(inputs.mean(0), inputs.std(0), keep_function=False)
+    fitter = RpropFitter(RpropConfig(epochs=epochs))
+    start = time.perf_counter()
+    fitter.fit(net, inputs, targets)
+    return time.perf_counter() - start
+
+
+def fit_timings(
+    sizes: list[int], hiddens: list[tuple[int, ...]], epochs: int, repeats: int
+) -> list[dict]:
+    rng = np.random.default_rng(0)
+    rows = []
+    for hidden in hiddens:
+        for n in sizes:
+            inputs = rng.normal(size=(n, 5))
+            targets = 1 / (1 + np.exp(-inputs[:, 0] * inputs[:, 2])) * 0.5
+            _ours(inputs[:1000], targets[:1000], hidden, 5)  # warm-up
+            ours = min(_ours(inputs, targets, hidden, epochs) for _ in range(repeats))
+            eager = min(_eager_reference(inputs, targets, hidden, epochs) for _ in range(repeats))
+            rows.append(
+                {
+                    "network": "-".join(map(str, (5, *hidden, 1))),
+                    "patterns": n,
+                    "epochs": epochs,
+                    "loopfit_s": ours,
+                    "eager_pytorch_s": eager,
+                    "speedup": eager / ours,
+                }
+            )
+    return rows
+
+
+def evaluation_timing(repeats: int) -> dict:
+    """One greedy 5-5-5-1 policy on the full test set, 1000 starts x 3000 cycles, no early end.
+
+    The working set is widened so no episode fails: every one of the 3,000,000 plant steps
+    (RK4, 10 substeps) and network evaluations is done, the worst case of the paper's protocol.
+    """
+    task = make_task("cartpole-regulator")
+    wide = Box((-np.inf,) * 4, (np.inf,) * 4)
+    task = dataclasses.replace(task, working=wide)
+    net = MLP(MLPSpec(5, (5, 5)), torch.Generator().manual_seed(0))
+    controller = GreedyQController(net, task.actions)
+    evaluate(task, controller, task.test_start_states(10), cycles=10)  # compile the kernel
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        evaluate(task, controller)
+        times.append(time.perf_counter() - start)
+    return {"starts": task.n_test_starts, "cycles": task.test_cycles, "seconds": min(times)}
+
+
+def _timed(plant_class: type, compiled: bool, run) -> float:
+    """Seconds of ``run()`` with ``plant_class``'s compiled step, or with its numpy step."""
+    compiled_step = plant_class.step
+    if not compiled:
+        plant_class.step = plant_class.numpy_step
+    try:
+        start = time.perf_counter()
+        run()
+        return time.perf_counter() - start
+    finally:
+        plant_class.step = compiled_step
+
+
+def _learning_both_ways(plant_class: type, settings: dict) -> dict:
+    """One learning run (``settings``, a LearnConfig mapping) with the compiled step and with
+    the numpy step: both timings, and whether the metrics agree in every column but the wall
+    time (the two steps give the same bits, so they must)."""
+    import tempfile
+
+    config = LearnConfig.from_dict(settings)
+    seconds, metrics = {}, {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for compiled in (True, False):
+            out = Path(tmp) / str(compiled)
+            seconds[compiled] = _timed(
+                plant_class, compiled, lambda out=out: learn(config, out, force=True)
+            )
+            rows = (out / "metrics.csv").read_text().splitlines()
+            metrics[compiled] = [row.rsplit(",", 1)[0] for row in rows]  # less the wall time
+    return {
+        "episodes": config.episodes,
+        "compiled_s": seconds[True],
+        "numpy_s": seconds[False],
+        "metrics_equal": metrics[True] == metrics[False],
+    }
+
+
+def mountaincar_timing(episodes: int) -> dict:
+    """The car on the hill with its compiled plant step beside the numpy one, in one process.
+
+    (1) One greedy 3-5-5-1 policy on Table 2's 1000 test starts for the task's 300 test
+    cycles, the goal and failure switched off so every step is done. (2) The first
+    ``episodes`` episodes of a Table 2 trial (the recorded setting,
+    ``bench/configs/nfq-mountaincar.yaml``, seed 0), whose metrics must agree to the bit: the
+    two steps give the same states (tests/plants/test_mountain_car.py).
+    """
+    task = make_task("mountaincar")
+    unbounded = Box((-np.inf,) * 2, (np.inf,) * 2)
+    endless = dataclasses.replace(task, working=unbounded, goal=None, failure_regions=())
+    net = MLP(MLPSpec(3, (5, 5)), torch.Generator().manual_seed(0))
+    controller = GreedyQController(net, task.actions)
+    evaluate(endless, controller, endless.test_start_states(10), cycles=10)  # compile
+    evaluation = {
+        c: _timed(MountainCar, c, lambda: evaluate(endless, controller)) for c in (True, False)
+    }
+    overrides = copy.deepcopy(nfq_mountaincar.SETTING)
+    trial = _learning_both_ways(
+        MountainCar, {**overrides, "task": "mountaincar", "episodes": episodes, "seed": 0}
+    )
+    return {
+        "starts": task.n_test_starts,
+        "cycles": task.test_cycles,
+        "evaluation_compiled_s": evaluation[True],
+        "evaluation_numpy_s": evaluation[False],
+        "trial_episodes": trial["episodes"],
+        "trial_compiled_s": trial["compiled_s"],
+        "trial_numpy_s": trial["numpy_s"],
+        "trial_metrics_equal": trial["metrics_equal"],
+    }
+
+
+def quadrotor_timing(episodes: int) -> dict:
+    """The first ``episodes`` episodes of the quadrotor study's ``NFQ delta precise`` learner
+    (seed 0, its 20 PID episodes first) with the compiled quadrotor step and the numpy one."""
+    task, settings = quadrotor_study.LEARNERS["NFQ delta precise"]
+    return {
+        "learner": "NFQ delta precise",
+        **_learning_both_ways(
+            Quadrotor, {**settings, "task": task, "episodes": episodes, "seed": 0}
+        ),
+    }
+
+
+def table(result: dict) -> str:
+    """The stored timings as Markdown: one row per network and pattern count, then the
+    evaluation of one policy on the full test set."""
+    lines = [
+        "| network | patterns | loopfit [s] | eager PyTorch [s] | speed-up |",
+        "|---|---|---|---|---|",
+    ]
+    for r in result["fit"]:
+        lines.append(
+            f"| {r['network']} | {r['patterns']:,} | {r['loopfit_s']:.3f} | "
+            f"{r['eager_pytorch_s']:.3f} | {r['speedup']:.1f}x |"
+        )
+    ev = result["evaluation"]
+    epochs = sorted({r["epochs"] for r in result["fit"]})
+    lines += [
+        "",
+        f"({', '.join(map(str, epochs))} Rprop epochs per fit; evaluation of one policy, "
+        f"{ev['starts']} starts x {ev['cycles']} cycles: {ev['seconds']:.2f} s; measured "
+        f"{result['date']})",
+    ]
+    car = result.get("mountaincar")  # absent from results of before 2026-12-18
+    if car:
+        lines += [
+            "",
+            "| plant step | compiled [s] | numpy [s] | speed-up |",
+            "|---|---|---|---|",
+            f"| one policy, {car['starts']} starts x {car['cycles']} cycles | "
+            f"{car['evaluation_compiled_s']:.2f} | {car['evaluation_numpy_s']:.2f} | "
+            f"{car['evaluation_numpy_s'] / car['evaluation_compiled_s']:.1f}x |",
+            f"| Table 2 trial, first {car['trial_episodes']} episodes (seed 0) | "
+            f"{car['trial_compiled_s']:.1f} | {car['trial_numpy_s']:.1f} | "
+            f"{car['trial_numpy_s'] / car['trial_compiled_s']:.1f}x |",
+        ]
+        equal = [car["trial_metrics_equal"]]
+        quad = result.get("quadrotor")
+        if quad:
+            lines.append(
+                f"| quadrotor study, {quad['learner']}, first {quad['episodes']} episodes "
+                f"(seed 0) | {quad['compiled_s']:.1f} | {quad['numpy_s']:.1f} | "
+                f"{quad['numpy_s'] / quad['compiled_s']:.1f}x |"
+            )
+            equal.append(quad["metrics_equal"])
+        lines += [
+            "",
+            "each learning run's metrics with both steps equal to the bit: "
+            + ("yes" if all(equal) else "**no**"),
+        ]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="small sizes, one repeat")
+    parser.add_argument("--out", type=Path, default=Path("bench/results"))
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    sizes = [1000, 3000] if args.quick else [1000, 10_000, 30_000, 100_000]
+    hiddens = [(5, 5)] if args.quick else [(5, 5), (20, 20)]
+    epochs = 20 if args.quick else 300
+    repeats = 1 if args.quick else 3
+    result = {
+        "benchmark": "speed",
+        "date": time.strftime("%Y-%m-%d"),
+        "machine": platform.processor() or platform.machine(),
+        "environment": environment_info(),
+        "quick": args.quick,
+        "fit": fit_timings(sizes, hiddens, epochs, repeats),
+        "evaluation": evaluation_timing(1 if args.quick else 3),
+        "mountaincar": mountaincar_timing(3 if args.quick else 40),
+        "quadrotor": quadrotor_timing(2 if args.quick else 25),
+    }
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / ("speed-quick.json" if args.quick else "speed.json")).write_text(
+        json.dumps(result, indent=2)
+    )
+    print(table(result))
+
+
+render = table
+"""The table of the stored results (the registry's renderer: :mod:`loopfit.bench.tables`)."""
+
+
+if __name__ == "__main__":
+    main()
