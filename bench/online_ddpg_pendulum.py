@@ -54,7 +54,7 @@ def _learn(gamma: float, seed: int, episodes: int, run_dir: Path) -> dict:
         seed=seed,
         iterations_per_episode=1,
         evaluate_every=max(1, episodes // 10),
-        options={"gamma": gamma},
+        settings={"gamma": gamma},
     )
     summary = learn(config, run_dir, force=True)
     run = RunDirectory(run_dir)

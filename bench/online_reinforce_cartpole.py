@@ -48,7 +48,7 @@ def _learn(label: str, seed: int, episodes: int, run_dir: Path) -> dict:
         evaluate_every=100,
         stop_eval_on_failure=False,  # the balanced fraction needs every test episode
         gamma=0.95,
-        options={"normalise_returns": VARIANTS[label]},
+        settings={"normalise_returns": VARIANTS[label]},
     )
     started = time.perf_counter()
     learn(config, run_dir, force=True)

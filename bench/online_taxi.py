@@ -50,7 +50,7 @@ def _learn(label: str, seed: int, episodes: int, run_dir: Path) -> dict:
         seed=seed,
         episodes_per_round=10,
         evaluate_every=1000,
-        options={"alpha": 0.1, "gamma": 0.6, "epsilon": SCHEDULES[label]},
+        settings={"alpha": 0.1, "gamma": 0.6, "epsilon": SCHEDULES[label]},
     )
     started = time.perf_counter()
     learn(config, run_dir, force=True)

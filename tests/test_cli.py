@@ -79,7 +79,7 @@ def test_learn_sets_nfq_options_beyond_the_flags(tmp_path):
     args += ["--set", "average=2", "--set", "rprop.weight_decay=1e-5", "--out", str(out)]
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
-    nfq = LearnConfig.load(out / "config.yaml").nfq
+    nfq = LearnConfig.load(out / "config.yaml").settings
     assert nfq.average == 2 and nfq.rprop.weight_decay == 1e-5 and nfq.rprop.epochs == 5
     bad = runner.invoke(app, ["learn", "pole-balance", "--set", "averag=2"])
     assert bad.exit_code == 2 and "unknown NFQConfig option" in bad.output
@@ -101,9 +101,9 @@ def test_learn_reads_a_config_file_under_the_flags_given_and_set(tmp_path):
     config = LearnConfig.load(out / "config.yaml")
     assert config.episodes == 1  # the flag given beats the file
     assert config.iterations_per_episode == 2  # the file beats the flag's default (3)
-    assert config.nfq.average == 2 and tuple(config.nfq.hidden) == (4,)
-    assert config.nfq.rprop.epochs == 3  # --set beats the file
-    assert config.nfq.hint_to_goal_repeat == 100  # untouched flags keep their defaults
+    assert config.settings.average == 2 and tuple(config.settings.hidden) == (4,)
+    assert config.settings.rprop.epochs == 3  # --set beats the file
+    assert config.settings.hint_to_goal_repeat == 100  # untouched flags keep their defaults
 
 
 def test_learn_config_file_errors_name_the_file_and_the_problem(tmp_path):

@@ -34,7 +34,7 @@ def test_study_is_stored_resumes_and_writes_the_best_setting(tmp_path):
     assert first.finished == 2 and (out / "study.db").exists()
     overrides = yaml.safe_load((out / "best.yaml").read_text())
     config = LearnConfig.from_dict({**overrides, "task": "pole-balance"})
-    assert config.nfq.rprop.epochs == 10 and config.learner == "nfq"
+    assert config.settings.rprop.epochs == 10 and config.learner == "nfq"
     again = tune("pole-balance", "nfq", 3, out, episodes=3, space=small_space)
     assert again.finished == 3 and len(again.study.trials) == 3  # only the missing one ran
     results = json.loads((out / "results.json").read_text())

@@ -17,7 +17,7 @@ SMALL = NFQConfig(rprop=RpropConfig(epochs=10))
 
 
 def _config(**overrides) -> LearnConfig:
-    settings = dict(task="cartpole-regulator", episodes=6, seed=2, nfq=SMALL)
+    settings = dict(task="cartpole-regulator", episodes=6, seed=2, settings=SMALL)
     return LearnConfig(**{**settings, **overrides})
 
 
@@ -83,8 +83,10 @@ def test_learning_config_validates_new_settings():
         _config(growing_starts=10, growing_starts_from=0.0)
     with pytest.raises(ValueError, match="unknown learner 'dqn'"):
         _config(learner="dqn")
-    with pytest.raises(ValueError, match="not `options`"):
-        _config(options={"hidden": [3]})
+    with pytest.raises(ValueError, match="not `options`"):  # the old format's other key
+        LearnConfig.from_dict({"options": {"hidden": [3]}})
+    with pytest.raises(TypeError, match="must be a NFVIConfig"):
+        _config(learner="nfvi")  # NFQ's settings given to another learner
 
 
 def test_registry_builds_learners_and_their_settings():
@@ -101,7 +103,7 @@ def test_registry_builds_learners_and_their_settings():
 
 
 def test_config_with_options_round_trips_through_yaml(tmp_path):
-    config = dataclasses.replace(_config(), learner="nfqca", options={"critic_hidden": [4, 4]})
+    config = dataclasses.replace(_config(), learner="nfqca", settings={"critic_hidden": [4, 4]})
     config.save(tmp_path / "c.yaml")
     assert LearnConfig.load(tmp_path / "c.yaml") == config
 
@@ -124,7 +126,7 @@ def test_the_loop_runs_any_registered_learner_and_rebuilds_its_controller(
         seed=1,
         epsilon=0.2,
         learner=learner,
-        options=options,
+        settings=options,
     )
     summary = learn(config, tmp_path / "run")
     run = RunDirectory(tmp_path / "run")

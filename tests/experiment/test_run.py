@@ -18,7 +18,7 @@ def _metrics(path):
 
 
 def _config(episodes: int) -> LearnConfig:
-    return LearnConfig(task="cartpole-regulator", episodes=episodes, seed=3, nfq=SMALL)
+    return LearnConfig(task="cartpole-regulator", episodes=episodes, seed=3, settings=SMALL)
 
 
 def test_run_directory_holds_config_data_metrics_network_summary(tmp_path):
@@ -186,7 +186,7 @@ def test_offline_selection_by_fqe_tests_only_the_chosen_policy(tmp_path):
     from loopfit.metrics import evaluate
 
     path = _random_balance_data(tmp_path)
-    config = LearnConfig(task="cartpole-balance", nfq=NFQConfig(rprop=RpropConfig(epochs=20)))
+    config = LearnConfig(task="cartpole-balance", settings=NFQConfig(rprop=RpropConfig(epochs=20)))
     fqe = fqe_config(hidden=(8,), rprop=RpropConfig(epochs=20))
     out = tmp_path / "fqe"
     summary = learn_offline(
@@ -242,7 +242,7 @@ def test_offline_selection_by_fqe_ranks_a_continuous_policy(tmp_path):
     config = LearnConfig(
         task="cartpole-balance",
         learner="nfqca",
-        options={
+        settings={
             "critic_hidden": [6],
             "actor_hidden": [4],
             "critic_rprop": {"epochs": 10},
@@ -318,7 +318,7 @@ def test_prior_controller_collects_the_first_episodes_and_data_can_be_reused(tmp
 
     task = make_task("cartpole-regulator")
     nfq = NFQConfig(rprop=RpropConfig(epochs=5))
-    first = LearnConfig(episodes=3, prior="lqr", prior_episodes=2, nfq=nfq)
+    first = LearnConfig(episodes=3, prior="lqr", prior_episodes=2, settings=nfq)
     learn(first, tmp_path / "a")
     data = read_transitions(tmp_path / "a" / "transitions.parquet")
     lqr = NearestAction(lqr_design(task).controller(-10.0, 10.0), task.actions)
@@ -327,7 +327,7 @@ def test_prior_controller_collects_the_first_episodes_and_data_can_be_reused(tmp
     np.testing.assert_array_equal(
         data.action_index[prior_rows], lqr.act_index(data.state[prior_rows])
     )
-    second = LearnConfig(episodes=5, initial_data=str(tmp_path / "a"), nfq=nfq)
+    second = LearnConfig(episodes=5, initial_data=str(tmp_path / "a"), settings=nfq)
     summary = learn(second, tmp_path / "b")
     both = read_transitions(tmp_path / "b" / "transitions.parquet")
     assert summary.episodes == 5 and sorted(set(both.episode)) == [0, 1, 2, 3, 4]
@@ -348,7 +348,7 @@ def test_a_continuous_learner_gets_the_prior_controller_unquantised(tmp_path):
         prior_episodes=1,
         learner="nfqca",
         iterations_per_episode=1,
-        options={"critic_rprop": {"epochs": 2}, "actor_rprop": {"epochs": 2}},
+        settings={"critic_rprop": {"epochs": 2}, "actor_rprop": {"epochs": 2}},
     )
     learn(config, tmp_path / "run")
     data = read_transitions(tmp_path / "run" / "transitions.parquet")
@@ -363,7 +363,7 @@ def test_a_continuous_learner_gets_the_prior_controller_unquantised(tmp_path):
 
 def test_nfqca_exploration_option_warns_that_the_loop_uses_epsilon():
     with pytest.warns(UserWarning, match="explores with `epsilon`"):
-        LearnConfig(learner="nfqca", options={"exploration": 0.3})
+        LearnConfig(learner="nfqca", settings={"exploration": 0.3})
 
 
 @pytest.mark.parametrize(
@@ -376,7 +376,7 @@ def test_an_averaged_or_ensemble_q_run_stores_every_network_and_reloads_its_poli
         task="cartpole-regulator",
         episodes=3,
         seed=3,
-        nfq=NFQConfig(rprop=RpropConfig(epochs=20), reinitialise=True, **{option: 2}),
+        settings=NFQConfig(rprop=RpropConfig(epochs=20), reinitialise=True, **{option: 2}),
     )
     learn(config, tmp_path / "run")
     run = RunDirectory(tmp_path / "run")
@@ -402,7 +402,7 @@ def test_greedy_training_episodes_take_the_learners_collecting_controller(tmp_pa
         task="cartpole-regulator",
         episodes=3,
         seed=3,
-        nfq=NFQConfig(
+        settings=NFQConfig(
             rprop=RpropConfig(epochs=20), reinitialise=True, ensemble=2, member_exploration=True
         ),
     )
@@ -410,3 +410,19 @@ def test_greedy_training_episodes_take_the_learners_collecting_controller(tmp_pa
     assert len(calls) == 3 and all(isinstance(r, np.random.Generator) for r in calls)
     controller = RunDirectory(tmp_path / "run").load_controller("latest")
     assert len(controller.nets) == 2  # the stored policy is the ensemble's mean
+
+
+def test_a_config_of_the_earlier_format_loads_with_its_settings_typed(tmp_path):
+    """Run directories written before typed settings hold ``nfq:`` and ``options:`` keys."""
+    from loopfit.learn.nfqca import NFQCAConfig
+
+    old = tmp_path / "config.yaml"
+    old.write_text("task: pole-balance\nnfq:\n  hidden: [4]\n  rprop: {epochs: 7}\noptions: {}\n")
+    config = LearnConfig.load(old)
+    assert config.settings == NFQConfig(hidden=(4,), rprop=RpropConfig(epochs=7))
+    other = {"learner": "nfqca", "nfq": {"hidden": [9]}, "options": {"critic_hidden": [3]}}
+    assert LearnConfig.from_dict(other).settings == NFQCAConfig(critic_hidden=(3,))
+    again = LearnConfig.from_dict(config.as_dict())
+    assert again == config and "settings" in config.as_dict() and "nfq" not in config.as_dict()
+    with pytest.raises(ValueError, match=r"\['rprop.epoch'\] of learner 'nfq'; valid: delta0"):
+        LearnConfig.from_dict({"settings": {"rprop": {"epoch": 3}}})

@@ -14,7 +14,7 @@ def test_every_metrics_row_is_logged_as_scalars(tmp_path):
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     config = LearnConfig(
-        task="pole-balance", episodes=3, seed=1, nfq=NFQConfig(rprop=RpropConfig(epochs=10))
+        task="pole-balance", episodes=3, seed=1, settings=NFQConfig(rprop=RpropConfig(epochs=10))
     )
     learn(config, tmp_path / "run", tensorboard=tmp_path / "tb")
     events = EventAccumulator(str(tmp_path / "tb"))

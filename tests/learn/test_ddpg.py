@@ -240,7 +240,7 @@ def test_precision_training_at_an_evaluation_level_or_by_hand(pendulum):
 # -- storage ----------------------------------------------------------------------------------
 def test_networks_round_trip_through_a_run_directory(tmp_path, pendulum):
     options = dict(actor_hidden=[16, 16], critic_hidden=[16, 16], batch_size=16, warmup_steps=50)
-    config = LearnConfig(task="pendulum-swingup", learner="ddpg", seed=3, options=options)
+    config = LearnConfig(task="pendulum-swingup", learner="ddpg", seed=3, settings=options)
     learner = make_learner("ddpg", pendulum, config.learner_settings(), seed=3)
     _run_episode(pendulum, learner, 0, seed=3)
     run = RunDirectory(tmp_path)

@@ -101,9 +101,36 @@ def test_nfq_config_chooses_the_optimiser_and_round_trips_through_yaml(tmp_path)
     from loopfit.experiment import LearnConfig
     from loopfit.learn import AdamConfig, NFQConfig
 
-    config = LearnConfig(nfq=NFQConfig(optimiser="adam", adam=AdamConfig(epochs=3)))
+    config = LearnConfig(settings=NFQConfig(optimiser="adam", adam=AdamConfig(epochs=3)))
     config.save(tmp_path / "c.yaml")
     again = LearnConfig.load(tmp_path / "c.yaml")
-    assert again.nfq.optimiser == "adam" and again.nfq.adam.epochs == 3
+    assert again.settings.optimiser == "adam" and again.settings.adam.epochs == 3
     with pytest.raises(ValueError, match="optimiser must be"):
         NFQConfig(optimiser="sgd")
+
+
+def test_adam_shuffles_by_the_run_seed_unless_its_own_seed_is_set():
+    """Two runs of different seeds shuffle Adam's minibatches differently, of one seed alike."""
+    from loopfit.learn import AdamConfig, NFQConfig
+    from loopfit.learn.fitting import adam_seed
+    from loopfit.learn.registry import make_learner
+    from loopfit.tasks import make_task
+
+    task = make_task("cartpole-regulator")
+    settings = NFQConfig(optimiser="adam", adam=AdamConfig(epochs=2, batch_size=8))
+    rng = np.random.default_rng(0)
+    inputs, targets = rng.uniform(-1, 1, (64, 5)), rng.uniform(0.1, 0.9, (64, 1))
+    start = MLP(MLPSpec(5, (5, 5)), torch.Generator().manual_seed(0))
+
+    def fitted(run_seed: int, config: NFQConfig = settings) -> np.ndarray:
+        learner = make_learner("nfq", task, config, seed=run_seed)
+        net = start.copy()
+        learner.fitter.fit(net, inputs, targets)  # the same start: only the shuffling differs
+        return net.theta.numpy()
+
+    assert make_learner("nfq", task, settings, seed=4).fitter.config.seed == adam_seed(4)
+    assert adam_seed(4) != adam_seed(5) and adam_seed(4) != 4
+    np.testing.assert_array_equal(fitted(1), fitted(1))
+    assert not np.array_equal(fitted(1), fitted(2))
+    own = NFQConfig(optimiser="adam", adam=AdamConfig(epochs=2, batch_size=8, seed=7))
+    np.testing.assert_array_equal(fitted(1, own), fitted(2, own))  # a set seed is kept

@@ -189,7 +189,7 @@ def test_stored_model_rebuilds_the_greedy_controller(tmp_path):
     learner.weights[:] = np.random.default_rng(2).normal(size=learner.weights.shape)
     learner.episodes = 12
     run = RunDirectory(tmp_path)
-    LearnConfig(task="cartpole-balance", learner="rbfq", options=options).save(run.config)
+    LearnConfig(task="cartpole-balance", learner="rbfq", settings=options).save(run.config)
     run.save_networks(learner, "latest")
     loaded = run.load_controller()
     assert isinstance(loaded, RBFQController)

@@ -156,7 +156,7 @@ def test_stored_policy_acts_like_the_learner(tmp_path):
     learner = make_learner("reinforce", task, {"hidden": [8, 4]}, seed=5)
     learner.iterate(_episode(0, [0.0] * 6, "failure"), 3)
     run = RunDirectory(tmp_path)
-    LearnConfig(task="cartpole-balance", learner="reinforce", options={"hidden": [8, 4]}).save(
+    LearnConfig(task="cartpole-balance", learner="reinforce", settings={"hidden": [8, 4]}).save(
         run.config
     )
     run.save_networks(learner, "latest")

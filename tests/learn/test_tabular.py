@@ -184,7 +184,7 @@ def test_q_learning_learns_taxi(tmp_path):
     config = LearnConfig(
         task="gym/Taxi",
         learner="qlearning",
-        options={"alpha": 1.0, "epsilon": 0.1},
+        settings={"alpha": 1.0, "epsilon": 0.1},
         episodes=500,
         episodes_per_round=10,
         evaluate_every=10**6,
@@ -205,7 +205,7 @@ def test_discretised_cartpole_balances_200_cycles(tmp_path, cls, seed, balanced)
     config = LearnConfig(
         task="cartpole-balance",
         learner=cls,
-        options={"gamma": 0.98},
+        settings={"gamma": 0.98},
         episodes=300,
         episodes_per_round=10,
         evaluate_every=10**6,

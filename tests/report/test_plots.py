@@ -84,7 +84,7 @@ def pole_run(tmp_path_factory):
     """A real two-episode NFQ run on pole-balance (a few seconds)."""
     out = tmp_path_factory.mktemp("runs") / "pole"
     config = LearnConfig(
-        task="pole-balance", episodes=2, seed=1, nfq=NFQConfig(rprop=RpropConfig(epochs=5))
+        task="pole-balance", episodes=2, seed=1, settings=NFQConfig(rprop=RpropConfig(epochs=5))
     )
     learn(config, out)
     return out

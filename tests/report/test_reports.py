@@ -35,7 +35,7 @@ def _self_contained(text: str) -> list[str]:
 @pytest.fixture(scope="module")
 def pole_run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("runs") / "pole"
-    learn(LearnConfig(task="pole-balance", episodes=3, seed=2, nfq=SMALL), out)
+    learn(LearnConfig(task="pole-balance", episodes=3, seed=2, settings=SMALL), out)
     return out
 
 
@@ -64,7 +64,7 @@ def test_run_report_holds_every_section_and_embeds_its_pictures(pole_run):
 
 
 def test_offline_run_report(pole_run, tmp_path):
-    config = LearnConfig(task="pole-balance", episodes=1, seed=0, nfq=SMALL)
+    config = LearnConfig(task="pole-balance", episodes=1, seed=0, settings=SMALL)
     learn_offline(config, pole_run, tmp_path / "offline", 2)
     text = write_report(tmp_path / "offline").read_text()
     _self_contained(text)

@@ -1,10 +1,19 @@
-"""`loopfit learn`: a controller learned online, or offline from stored transitions."""
+"""`loopfit learn`: a controller learned online, or offline from stored transitions.
+
+The options that land in the :class:`~loopfit.experiment.LearnConfig` are written once, in
+:data:`SHORTHANDS` (a flag and its place in the configuration mapping), and generated into the
+command's options; the learner's other settings come through ``--set KEY=VALUE`` (dotted keys
+into its settings dataclass) and ``--config FILE``.
+"""
 
 from __future__ import annotations
 
+import inspect
 import re
+from collections.abc import Callable
+from dataclasses import MISSING, dataclass, fields
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 import yaml
@@ -13,7 +22,7 @@ from rich.table import Table
 from loopfit.cli.common import console, fail, single_thread, task_named
 from loopfit.cli.report import report_or_fail, trajectory_plot, write_plots
 from loopfit.experiment import LearnConfig, learn, learn_offline
-from loopfit.experiment.config import merged_settings
+from loopfit.experiment.config import merged_settings, upgraded
 from loopfit.progress import default_columns, progress_display
 
 
@@ -27,7 +36,133 @@ def _parse_hidden(text: str) -> tuple[int, ...]:
     return hidden
 
 
+@dataclass(frozen=True)
+class Shorthand:
+    """A `loopfit learn` flag that sets one place of the LearnConfig mapping.
+
+    ``path`` is dotted from the mapping's top: a LearnConfig field (``iterations_per_episode``)
+    or a place in the learner's settings (``settings.rprop.epochs``), which a learner without it
+    refuses, naming its valid settings. A flag left out sets nothing: the file of ``--config``
+    or the dataclass's default holds.
+    """
+
+    flag: str
+    path: str
+    type: Any
+    help: str
+    min: float | None = None
+    max: float | None = None
+    convert: Callable[[Any], Any] | None = None
+
+    @property
+    def name(self) -> str:
+        return self.flag.replace("-", "_")
+
+
+SHORTHANDS: tuple[Shorthand, ...] = (
+    Shorthand("episodes", "episodes", int, "training episodes", min=1),
+    Shorthand("seed", "seed", int, "run seed (weights, starts, exploration, Adam's shuffling)"),
+    Shorthand(
+        "learner",
+        "learner",
+        str,
+        "nfq, nfqca, nfvi, nfpi (batch); qlearning, sarsa, rbfq, reinforce, ddpg (online)",
+    ),
+    Shorthand("iterations", "iterations_per_episode", int, "learner iterations per round", min=1),
+    Shorthand("epsilon", "epsilon", float, "exploration (random-action rate)", min=0.0, max=1.0),
+    Shorthand("gamma", "gamma", float, "discount (default: the task's)", min=0.0, max=1.0),
+    Shorthand(
+        "train-cycles", "train_cycles", int, "training episode length (default: the task's)", min=1
+    ),
+    Shorthand("prior", "prior", str, "collect the first episodes with lqr, pid, run:DIR, ..."),
+    Shorthand("prior-episodes", "prior_episodes", int, "episodes collected by --prior", min=0),
+    Shorthand(
+        "initial-data",
+        "initial_data",
+        Path,
+        "start from stored transitions (.parquet or run)",
+        convert=str,
+    ),
+    Shorthand(
+        "episodes-per-round", "episodes_per_round", int, "episodes between relearning", min=1
+    ),
+    Shorthand(
+        "greedy-per-round", "greedy_per_round", int, "of those, how many run greedily", min=0
+    ),
+    Shorthand(
+        "growing-starts", "growing_starts", int, "episodes over which the start set grows", min=0
+    ),
+    Shorthand(
+        "hidden",
+        "settings.hidden",
+        str,
+        "hidden layer sizes, e.g. 5,5 (NFQ: 5,5)",
+        convert=_parse_hidden,
+    ),
+    Shorthand("epochs", "settings.rprop.epochs", int, "Rprop epochs per fit (NFQ: 300)", min=1),
+    Shorthand(
+        "htg",
+        "settings.hint_to_goal_repeat",
+        int,
+        "hint-to-goal repeat, 0: off (NFQ: 100)",
+        min=0,
+    ),
+    Shorthand("qmin", "settings.qmin", bool, "use the Qmin heuristic (NFQ: off)"),
+    Shorthand("reinit", "settings.reinitialise", bool, "fresh weights every fit (NFQ: off)"),
+)
+"""Every `loopfit learn` flag that sets a LearnConfig value, with its place in the mapping."""
+
+
+def _default_help(shorthand: Shorthand) -> str:
+    """The flag's help, with the LearnConfig default for a top-level field."""
+    known = {f.name: f for f in fields(LearnConfig)}
+    field = known.get(shorthand.path)
+    if field is None or field.default is MISSING or field.default is None:
+        return shorthand.help
+    default = field.default
+    if isinstance(default, bool) or not isinstance(default, int | float | str):
+        return shorthand.help
+    return f"{shorthand.help} (default {default})"
+
+
+def _option(shorthand: Shorthand) -> inspect.Parameter:
+    """The typer option of ``shorthand``: not given, it is None (and sets nothing)."""
+    decl = (
+        f"--{shorthand.flag}/--no-{shorthand.flag}"
+        if shorthand.type is bool
+        else f"--{shorthand.flag}"
+    )
+    limits = {k: v for k, v in (("min", shorthand.min), ("max", shorthand.max)) if v is not None}
+    option = typer.Option(decl, help=_default_help(shorthand), show_default=False, **limits)
+    return inspect.Parameter(
+        shorthand.name,
+        inspect.Parameter.KEYWORD_ONLY,
+        default=None,
+        annotation=Annotated[shorthand.type | None, option],
+    )
+
+
+def _with_shorthands(command: Callable[..., None]) -> Callable[..., None]:
+    """``command`` (taking the shorthands as ``**given``) with a signature that names each one
+    as a typer option."""
+    signature = inspect.signature(command, eval_str=True)
+    fixed = [p for p in signature.parameters.values() if p.kind is not p.VAR_KEYWORD]
+    command.__signature__ = signature.replace(  # type: ignore[attr-defined]
+        parameters=[*fixed, *(_option(s) for s in SHORTHANDS)]
+    )
+    return command
+
+
 _SCIENTIFIC = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
+
+
+def _put(mapping: dict, path: str, value: Any) -> None:
+    """Set ``value`` at the dotted ``path`` of the nested ``mapping``."""
+    *parents, leaf = path.split(".")
+    node = mapping
+    for parent in parents:
+        node = node.setdefault(parent, {})
+    node[leaf] = value
 
 
 def _parse_settings(items: list[str]) -> dict:
@@ -37,39 +172,12 @@ def _parse_settings(items: list[str]) -> dict:
         key, sep, value = item.partition("=")
         if not sep or not key:
             raise typer.BadParameter(f"--set expects KEY=VALUE, got {item!r}")
-        *parents, leaf = key.split(".")
-        node = settings
-        for parent in parents:
-            node = node.setdefault(parent, {})
         parsed = yaml.safe_load(value)
         # YAML 1.1 reads 1e-5 (no dot) as a string; a number is meant
         if isinstance(parsed, str) and _SCIENTIFIC.fullmatch(parsed.strip()):
             parsed = float(parsed)
-        node[leaf] = parsed
+        _put(settings, key, parsed)
     return settings
-
-
-_FLAG_KEYS: dict[str, tuple[str, ...]] = {
-    "episodes": ("episodes",),
-    "seed": ("seed",),
-    "iterations": ("iterations_per_episode",),
-    "epsilon": ("epsilon",),
-    "gamma": ("gamma",),
-    "train_cycles": ("train_cycles",),
-    "prior": ("prior",),
-    "prior_episodes": ("prior_episodes",),
-    "initial_data": ("initial_data",),
-    "learner": ("learner",),
-    "episodes_per_round": ("episodes_per_round",),
-    "greedy_per_round": ("greedy_per_round",),
-    "growing_starts": ("growing_starts",),
-    "hidden": ("nfq", "hidden"),
-    "epochs": ("nfq", "rprop", "epochs"),
-    "htg": ("nfq", "hint_to_goal_repeat"),
-    "qmin": ("nfq", "qmin"),
-    "reinit": ("nfq", "reinitialise"),
-}
-"""Each `loopfit learn` flag's place in a LearnConfig mapping (``nfq.rprop.epochs``, ...)."""
 
 
 def _read_config_file(path: Path, task: str) -> dict:
@@ -89,56 +197,46 @@ def _read_config_file(path: Path, task: str) -> dict:
     return settings
 
 
-def _learn_settings(
-    ctx: typer.Context, flags: dict[str, object], file_settings: dict, options: dict
-) -> dict:
-    """LearnConfig settings from the flags, a config file and ``--set``, in rising precedence.
-
-    Flags left at their defaults give way to the file; flags given on the command line
-    override it; ``--set`` values override both (for NFQ inside ``nfq``, for the other
-    learners inside ``options``).
-    """
-    defaults: dict = {}
-    given: dict = {}
-    for name, value in flags.items():
-        source = ctx.get_parameter_source(name)  # click's ParameterSource (typer may vendor it)
-        at_default = source is None or source.name in ("DEFAULT", "DEFAULT_MAP")
-        target = defaults if at_default else given
-        *parents, leaf = _FLAG_KEYS[name]
-        node = target
-        for parent in parents:
-            node = node.setdefault(parent, {})
-        node[leaf] = value
-    settings = merged_settings(merged_settings(defaults, file_settings), given)
-    key = "nfq" if settings["learner"] == "nfq" else "options"
-    settings[key] = merged_settings(settings.get(key) or {}, options)
+def learn_settings(file_settings: dict, given: dict[str, Any], options: dict) -> dict:
+    """The LearnConfig mapping of a config file, the shorthand flags given and ``--set``, in
+    rising precedence: flags override the file, ``--set`` (the learner's settings) both.
+    ``given`` maps a shorthand's name to its value (None: not given)."""
+    try:
+        settings = upgraded(file_settings)
+    except ValueError as e:
+        fail(str(e))
+    for shorthand in SHORTHANDS:
+        value = given.get(shorthand.name)
+        if value is not None:
+            _put(settings, shorthand.path, shorthand.convert(value) if shorthand.convert else value)
+    settings["settings"] = merged_settings(dict(settings.get("settings") or {}), options)
     if settings.get("prior") is not None:
         settings["prior_episodes"] = max(settings.get("prior_episodes") or 0, 1)
     return settings
 
 
-def learn_command(
-    ctx: typer.Context,
+def _learn_command(
     task: Annotated[str, typer.Argument(help="registered task, see `loopfit tasks`")],
-    episodes: Annotated[int, typer.Option(min=1, help="training episodes")] = 500,
-    seed: Annotated[int, typer.Option(help="seed of weights, starts and exploration")] = 0,
     out: Annotated[Path | None, typer.Option(help="run directory (default runs/<task>)")] = None,
     force: Annotated[bool, typer.Option(help="overwrite an existing run directory")] = False,
     resume: Annotated[bool, typer.Option(help="continue the run stored in --out")] = False,
-    hidden: Annotated[str, typer.Option(help="hidden layer sizes, e.g. 5,5")] = "5,5",
-    iterations: Annotated[int, typer.Option(min=1, help="NFQ iterations per episode")] = 3,
-    epochs: Annotated[int, typer.Option(min=1, help="Rprop epochs per NFQ iteration")] = 300,
-    epsilon: Annotated[float, typer.Option(min=0.0, max=1.0, help="random-action rate")] = 0.0,
-    gamma: Annotated[
-        float | None, typer.Option(min=0.0, max=1.0, help="discount (default: the task's)")
+    config_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--config",
+            help="YAML of LearnConfig settings (as bench/configs/*.yaml); flags given on the "
+            "command line and --set override it",
+        ),
     ] = None,
-    train_cycles: Annotated[
-        int | None,
-        typer.Option(min=1, help="training episode length in cycles (default: the task's)"),
+    option: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            help="a setting of the learner, KEY=VALUE (YAML value, dotted keys into its "
+            "settings dataclass): average=3, rprop.weight_decay=1e-5, q_form=per_action for "
+            "nfq; it overrides the flags",
+        ),
     ] = None,
-    htg: Annotated[int, typer.Option(min=0, help="hint-to-goal repeat factor (0: off)")] = 100,
-    qmin: Annotated[bool, typer.Option(help="use the Qmin heuristic")] = False,
-    reinit: Annotated[bool, typer.Option(help="re-initialise weights every iteration")] = False,
     plots: Annotated[bool, typer.Option(help="write plots at the end")] = True,
     report: Annotated[
         bool, typer.Option(help="write report.html with all plots at the end (needs --plots)")
@@ -152,7 +250,7 @@ def learn_command(
         typer.Option(help="learn offline from stored transitions (a .parquet or a run folder)"),
     ] = None,
     offline_iterations: Annotated[
-        int, typer.Option(min=1, help="NFQ iterations when learning offline (--data)")
+        int, typer.Option(min=1, help="learner iterations when learning offline (--data)")
     ] = 30,
     select: Annotated[
         str,
@@ -168,72 +266,14 @@ def learn_command(
     fqe_iterations: Annotated[
         int, typer.Option(min=1, help="with --select fqe: Fitted Q Evaluation iterations")
     ] = 60,
-    prior: Annotated[
-        str | None, typer.Option(help="collect the first episodes with lqr, pid, run:DIR, ...")
-    ] = None,
-    prior_episodes: Annotated[int, typer.Option(min=0, help="episodes collected by --prior")] = 0,
-    initial_data: Annotated[
-        Path | None, typer.Option(help="start from stored transitions (a .parquet or run folder)")
-    ] = None,
-    learner: Annotated[
-        str,
-        typer.Option(
-            help="nfq, nfqca, nfvi, nfpi (batch); qlearning, sarsa, rbfq, reinforce, ddpg"
-        ),
-    ] = "nfq",
-    option: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--set",
-            help="a learner setting KEY=VALUE (YAML value, dotted keys): an NFQConfig field "
-            "for nfq (average=3, rprop.weight_decay=1e-5, q_form=per_action), the learner's "
-            "settings otherwise; it overrides the flags above",
-        ),
-    ] = None,
-    episodes_per_round: Annotated[
-        int, typer.Option(min=1, help="episodes collected between relearning (batch sampling)")
-    ] = 1,
-    greedy_per_round: Annotated[
-        int, typer.Option(min=0, help="of those, how many run greedily (the rest explore)")
-    ] = 0,
-    growing_starts: Annotated[
-        int, typer.Option(min=0, help="episodes over which the start set grows to full size")
-    ] = 0,
-    config_file: Annotated[
-        Path | None,
-        typer.Option(
-            "--config",
-            help="YAML of LearnConfig settings (as bench/configs/*.yaml); flags given on the "
-            "command line and --set override it",
-        ),
-    ] = None,
+    **given: Any,
 ) -> None:
     """Learn a controller for TASK with a batch learner and iterative collection (or offline)."""
     single_thread()
     task_obj = task_named(task)
     out = out or Path("runs") / task
-    flags = {
-        "episodes": episodes,
-        "seed": seed,
-        "iterations": iterations,
-        "epsilon": epsilon,
-        "gamma": gamma,
-        "train_cycles": train_cycles,
-        "prior": prior,
-        "prior_episodes": prior_episodes,
-        "initial_data": None if initial_data is None else str(initial_data),
-        "learner": learner,
-        "episodes_per_round": episodes_per_round,
-        "greedy_per_round": greedy_per_round,
-        "growing_starts": growing_starts,
-        "hidden": list(_parse_hidden(hidden)),
-        "epochs": epochs,
-        "htg": htg,
-        "qmin": qmin,
-        "reinit": reinit,
-    }
     file_settings = {} if config_file is None else _read_config_file(config_file, task)
-    settings = _learn_settings(ctx, flags, file_settings, _parse_settings(option or []))
+    settings = learn_settings(file_settings, given, _parse_settings(option or []))
     try:
         config = LearnConfig.from_dict({**settings, "task": task})
     except (TypeError, ValueError) as e:
@@ -307,6 +347,9 @@ def learn_command(
         paths = write_plots(out)
         console.print("plots: " + ", ".join(str(p) for p in paths))
     console.print(f"run directory: {out}")
+
+
+learn_command = _with_shorthands(_learn_command)
 
 
 def _parse_candidates(text: str) -> list[int]:

@@ -1,17 +1,18 @@
-"""Learning configurations as data: frozen dataclasses that round-trip through YAML."""
+"""Learning configurations as data: a frozen dataclass holding the learner's typed settings,
+round-tripping through YAML."""
 
 from __future__ import annotations
 
 import dataclasses
 import warnings
-from dataclasses import dataclass, field, fields
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from loopfit.learn.nfq import NFQConfig
-from loopfit.learn.registry import LEARNERS, learner_config, to_plain
+from loopfit.learn.registry import LEARNERS, learner_class, learner_config, to_plain
 from loopfit.tasks.base import Task
 from loopfit.tasks.registry import make_task
 
@@ -30,11 +31,11 @@ class LearnConfig:
         online baselines ``qlearning``, ``sarsa``, ``rbfq``, ``reinforce`` and ``ddpg``
         (:mod:`loopfit.learn.online`, docs/online.md) learn during every episode with their own
         exploration; ``epsilon`` and ``greedy_per_round`` then mean what each one documents.
-    nfq
-        NFQ's settings (used when ``learner`` is ``nfq``).
-    options
-        The settings of any other learner as a (nested) mapping of its settings dataclass
-        (``NFQCAConfig``, ``NFVIConfig``, ``NFPIConfig``), e.g. ``{"critic_hidden": [20, 20]}``.
+    settings
+        That learner's own settings, the dataclass the learner registry names for it
+        (:data:`loopfit.learn.registry.LEARNERS`: ``NFQConfig``, ``NFQCAConfig``,
+        ``NFVIConfig``, ...); ``None`` gives its defaults, a (nested) mapping of its fields is
+        built into it, e.g. ``{"critic_hidden": [20, 20]}``.
 
     episodes
         Training episodes to collect.
@@ -43,7 +44,12 @@ class LearnConfig:
         backup, and with gamma 0.95 one per episode leaves the initial network's values in
         the targets for a hundred episodes (docs/benchmarks.md).
     seed
-        Seeds the network's initial weights, the training starts and the exploration.
+        The run seed. Every stochastic piece takes it or a seed derived from it: the network's
+        initial weights (the learner's ``torch.Generator`` seeded with ``seed``), episode k's
+        training start, exploration and noise (``numpy.random.default_rng([seed, k])``),
+        Adam's minibatch shuffling when the settings leave ``adam.seed`` unset
+        (:func:`loopfit.learn.fitting.adam_seed`, a ``SeedSequence`` child of ``seed``),
+        and Fitted Q Evaluation in an offline run (``seed``).
     epsilon
         Exploration strength during collection (0: purely greedy): the probability of a random
         action for the discrete learners, the standard deviation of the Gaussian noise on the
@@ -94,8 +100,7 @@ class LearnConfig:
     growing_starts: int = 0
     growing_starts_from: float = 0.1
     learner: str = "nfq"
-    nfq: NFQConfig = field(default_factory=NFQConfig)
-    options: dict[str, Any] = field(default_factory=dict)
+    settings: Any = None
 
     def __post_init__(self) -> None:
         for name in ("episodes", "iterations_per_episode", "evaluate_every", "episodes_per_round"):
@@ -129,22 +134,13 @@ class LearnConfig:
             )
         if self.learner not in LEARNERS:
             raise ValueError(f"unknown learner {self.learner!r}; valid: {', '.join(LEARNERS)}")
-        if self.learner == "nfq" and self.options:
-            raise ValueError("NFQ takes its settings from `nfq`, not `options`")
-        object.__setattr__(self, "options", dict(self.options or {}))
-        if self.learner == "nfqca" and "exploration" in self.options:
-            warnings.warn(
-                "NFQCA's `exploration` option is only the default of exploring_controller(); "
-                "the learning loop explores with `epsilon` (--epsilon), "
-                f"here {self.epsilon!r}",
-                UserWarning,
-                stacklevel=3,
-            )
-        self.learner_settings()  # unknown or invalid settings fail here, naming the valid ones
+        # the learner's typed settings; unknown or invalid ones fail here, naming the valid ones
+        object.__setattr__(self, "settings", learner_config(self.learner, self.settings))
+        _warn_of_unused_exploration(self.learner, self.settings, self.epsilon)
 
     def learner_settings(self) -> Any:
-        """The settings dataclass of the configured learner (validated)."""
-        return self.nfq if self.learner == "nfq" else learner_config(self.learner, self.options)
+        """The settings dataclass of the configured learner (:attr:`settings`)."""
+        return self.settings
 
     def make_task(self, task: Task | None = None) -> Task:
         """The configured task (or ``task``, built by the caller), with the discount factor
@@ -154,16 +150,26 @@ class LearnConfig:
         overrides = {"gamma": self.gamma, "train_cycles": self.train_cycles}
         return dataclasses.replace(task, **{k: v for k, v in overrides.items() if v is not None})
 
-    def to_dict(self) -> dict[str, Any]:
+    def as_dict(self) -> dict[str, Any]:
+        """The configuration as plain YAML-friendly data, the settings under ``settings``."""
         return to_plain(self)
+
+    to_dict = as_dict
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> LearnConfig:
-        data = dict(data)
-        nfq = dict(data.pop("nfq", {}) or {})
-        for name in ("rprop", "adam"):  # NFQConfig turns the mappings into settings, checked
-            nfq[name] = nfq.get(name) or {}
-        return cls(**_known(cls, data), nfq=NFQConfig(**_known(NFQConfig, nfq)))
+        """The configuration of a mapping (:meth:`as_dict`'s, or the earlier format whose
+        learner settings sit under ``nfq:`` or ``options:``, :func:`upgraded`). An unknown key
+        is an error naming it and the valid ones."""
+        data = upgraded(data)
+        valid = {f.name for f in fields(cls)}
+        unknown = set(data) - valid
+        if unknown:
+            valid_keys = ", ".join(sorted(valid))
+            raise ValueError(
+                f"unknown LearnConfig option(s) {sorted(unknown)}; valid: {valid_keys}"
+            )
+        return cls(**data)
 
     def save(self, path: str | Path) -> None:
         Path(path).write_text(yaml.safe_dump(self.to_dict(), sort_keys=False))
@@ -174,7 +180,8 @@ class LearnConfig:
 
 
 def merged_settings(base: dict[str, Any], update: dict[str, Any]) -> dict[str, Any]:
-    """``base`` with ``update``'s values, nested dicts (``nfq: {rprop: ...}``) merged key by key."""
+    """``base`` with ``update``'s values, nested dicts (``settings: {rprop: ...}``) merged key by
+    key."""
     merged = dict(base)
     for key, value in update.items():
         if isinstance(value, dict) and isinstance(merged.get(key), dict):
@@ -184,12 +191,40 @@ def merged_settings(base: dict[str, Any], update: dict[str, Any]) -> dict[str, A
     return merged
 
 
-def _known(cls: type, data: dict[str, Any]) -> dict[str, Any]:
-    """Keep the keys that are fields of ``cls``; unknown keys are an error naming the valid ones."""
-    valid = {f.name for f in fields(cls)}
-    unknown = set(data) - valid
-    if unknown:
+def upgraded(data: Mapping[str, Any]) -> dict[str, Any]:
+    """A LearnConfig mapping in today's format: learner settings under ``settings``.
+
+    Run directories and configuration files written before typed settings hold NFQ's settings
+    under ``nfq:`` and every other learner's under ``options:`` (and often both keys, the unused
+    one at its defaults): the one the learner used moves under ``settings`` (merged below any
+    ``settings`` given too), the other is dropped. A mapping without either key is returned as
+    is (as a copy).
+    """
+    data = dict(data)
+    nfq, options = data.pop("nfq", None), data.pop("options", None)
+    if nfq is None and options is None:
+        return data
+    learner = data.get("learner", "nfq")
+    if learner == "nfq" and options:
         raise ValueError(
-            f"unknown {cls.__name__} option(s) {sorted(unknown)}; valid: {', '.join(sorted(valid))}"
+            "the nfq learner's settings go under `settings` (formerly `nfq`), not `options`"
         )
-    return {k: v for k, v in data.items() if k in valid}
+    legacy = (nfq if learner == "nfq" else options) or {}
+    data["settings"] = merged_settings(dict(legacy), dict(data.get("settings") or {}))
+    return data
+
+
+def _warn_of_unused_exploration(learner: str, settings: Any, epsilon: float) -> None:
+    """Warn when a batch learner's own ``exploration`` setting (NFQCA's) is changed: the
+    learning loop explores with ``epsilon``, the setting is only ``exploring_controller``'s
+    default."""
+    if learner_class(learner).online or not hasattr(settings, "exploration"):
+        return
+    if settings.exploration != learner_config(learner).exploration:
+        warnings.warn(
+            f"{type(settings).__name__}'s `exploration` setting is only the default of "
+            "exploring_controller(); the learning loop explores with `epsilon` (--epsilon), "
+            f"here {epsilon!r}",
+            UserWarning,
+            stacklevel=4,
+        )

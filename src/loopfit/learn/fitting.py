@@ -147,13 +147,15 @@ class AdamConfig:
     """Minibatch Adam (Kingma & Ba 2015), the NFQ2.0 / psipy-public way of fitting NFQ.
 
     ``epochs`` passes over the pattern set in shuffled minibatches of ``batch_size``; the loss
-    is the mean half squared error of a minibatch.
+    is the mean half squared error of a minibatch. ``seed`` seeds the shuffling; ``None`` (the
+    default) derives it from the run seed, :func:`adam_seed` (the learner registry's
+    ``make_learner`` does; a fitter built directly shuffles as in a run of seed 0).
     """
 
     epochs: int = 20
     batch_size: int = 256
     learning_rate: float = 1e-3
-    seed: int = 0
+    seed: int | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.epochs, int) or self.epochs < 1:
@@ -164,12 +166,29 @@ class AdamConfig:
             raise ValueError(f"learning_rate must be positive, got {self.learning_rate!r}")
 
 
+ADAM_SEED_STREAM = 1
+"""The spawn key of Adam's shuffling among a run's sub-seeds (:func:`adam_seed`)."""
+
+
+def adam_seed(run_seed: int) -> int:
+    """The seed of Adam's minibatch shuffling in a run seeded ``run_seed``.
+
+    The first 32-bit word of ``numpy.random.SeedSequence(run_seed, spawn_key=(1,))``: a child
+    of the run's seed sequence (numpy's documented way to derive independent streams), distinct
+    from the run seed itself that seeds the network weights and from the ``[run_seed, k]``
+    sequences of the training episodes.
+    """
+    sequence = np.random.SeedSequence(int(run_seed), spawn_key=(ADAM_SEED_STREAM,))
+    return int(sequence.generate_state(1, np.uint32)[0])
+
+
 class AdamFitter:
     """Fits an :class:`MLP` with minibatch Adam; the same interface as :class:`RpropFitter`."""
 
     def __init__(self, config: AdamConfig | None = None) -> None:
         self.config = config or AdamConfig()
-        self.generator = torch.Generator().manual_seed(self.config.seed)
+        seed = adam_seed(0) if self.config.seed is None else self.config.seed
+        self.generator = torch.Generator().manual_seed(seed)
 
     def fit(self, net: MLP, inputs: np.ndarray, targets: np.ndarray) -> FitResult:
         x, y, mask = _prepare(net, inputs, targets)

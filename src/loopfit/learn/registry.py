@@ -5,9 +5,12 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import typing
+from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 from loopfit.learn.base import BatchLearner
+from loopfit.learn.fitting import AdamConfig, adam_seed
 from loopfit.tasks.base import Task
 
 #: learner name -> (module, learner class, settings class)
@@ -40,36 +43,78 @@ def learner_class(name: str) -> type[BatchLearner]:
 def learner_config(name: str, options: dict[str, Any] | Any | None = None) -> Any:
     """The settings of learner ``name`` from a (nested) dict of options, validated.
 
-    Unknown keys are an error naming the valid ones; nested settings dataclasses (the Rprop
-    settings, say) are built from nested dicts, tuples from lists.
+    ``options`` is ``None`` (the defaults), a mapping of the settings' fields (nested settings
+    dataclasses, the Rprop settings say, from nested mappings; tuples from lists) or the
+    settings dataclass itself. Unknown keys are a one-line error naming the key, the learner
+    and the valid keys.
     """
     config_class = _entry(name)[1]
     if options is None:
         return config_class()
     if isinstance(options, config_class):
         return options
-    return build_dataclass(config_class, dict(options))
+    if dataclasses.is_dataclass(options) or not isinstance(options, Mapping):
+        raise TypeError(
+            f"the settings of learner {name!r} must be a {config_class.__name__} or a mapping "
+            f"of its fields, got {type(options).__name__}"
+        )
+    return build_dataclass(config_class, dict(options), learner=name)
 
 
 def make_learner(name: str, task: Task, options: Any = None, seed: int = 0) -> BatchLearner:
-    """A fresh learner ``name`` for ``task`` with settings ``options`` (dict or dataclass)."""
-    return learner_class(name)(task, learner_config(name, options), seed=seed)
+    """A fresh learner ``name`` for ``task`` with settings ``options`` (dict or dataclass).
+
+    ``seed`` is the run seed; the settings' sub-seeds left unset are derived from it
+    (:func:`with_run_seed`).
+    """
+    settings = with_run_seed(learner_config(name, options), seed)
+    return learner_class(name)(task, settings, seed=seed)
 
 
-def build_dataclass(cls: type, data: dict[str, Any]) -> Any:
-    """``cls(**data)`` with nested dataclasses built from dicts and tuples from lists."""
+def with_run_seed(settings: Any, seed: int) -> Any:
+    """``settings`` with every sub-seed left unset (``None``) derived from the run ``seed``.
+
+    The only one today is :attr:`AdamConfig.seed <loopfit.learn.fitting.AdamConfig.seed>`,
+    Adam's minibatch shuffling (:func:`~loopfit.learn.fitting.adam_seed`), wherever an
+    ``AdamConfig`` sits in the settings. The network weights (the learner's own
+    ``torch.Generator`` seeded with ``seed``) and the episodes (``default_rng([seed, k])``)
+    take the run seed directly.
+    """
+    if isinstance(settings, AdamConfig):
+        return settings if settings.seed is not None else replace(settings, seed=adam_seed(seed))
+    if not dataclasses.is_dataclass(settings) or isinstance(settings, type):
+        return settings
+    changed = {}
+    for f in dataclasses.fields(settings):
+        value = getattr(settings, f.name)
+        seeded = with_run_seed(value, seed)
+        if seeded is not value:
+            changed[f.name] = seeded
+    return replace(settings, **changed) if changed else settings
+
+
+def build_dataclass(
+    cls: type, data: dict[str, Any], learner: str | None = None, at: str = ""
+) -> Any:
+    """``cls(**data)`` with nested dataclasses built from dicts and tuples from lists.
+
+    An unknown key is an error naming it (dotted from the settings' top, ``rprop.epoch``),
+    the ``learner`` and the valid keys.
+    """
     valid = {f.name: f for f in dataclasses.fields(cls)}
     unknown = set(data) - set(valid)
     if unknown:
+        names = sorted(f"{at}{key}" for key in unknown)
+        whose = "" if learner is None else f" of learner {learner!r}"
         raise ValueError(
-            f"unknown {cls.__name__} option(s) {sorted(unknown)}; valid: {', '.join(sorted(valid))}"
+            f"unknown {cls.__name__} option(s) {names}{whose}; valid: {', '.join(sorted(valid))}"
         )
     hints = typing.get_type_hints(cls)
     values = {}
     for key, value in data.items():
         hint = hints.get(key)
         if dataclasses.is_dataclass(hint) and isinstance(value, dict):
-            value = build_dataclass(hint, value)  # type: ignore[arg-type]
+            value = build_dataclass(hint, value, learner, f"{at}{key}.")  # type: ignore[arg-type]
         elif isinstance(value, list):
             value = tuple(value)
         values[key] = value
