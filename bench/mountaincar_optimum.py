@@ -89,7 +89,7 @@ def table(results: dict) -> str:
 
 def main() -> None:
     from loopfit.bench.executors import read_json, write_json
-    from loopfit.experiment.run import environment_info
+    from loopfit.experiment.rundir import environment_info
     from loopfit.tasks import make_task
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

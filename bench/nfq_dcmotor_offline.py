@@ -253,7 +253,7 @@ def _add_choice_rows(rows: dict, budget: int, chosen_by_fqe: list[dict]) -> None
 
 def main() -> None:
     from loopfit.bench.executors import read_json, run_parallel, write_json
-    from loopfit.experiment.run import environment_info
+    from loopfit.experiment.rundir import environment_info
 
     parser = argparse.ArgumentParser(description="Seed 002 DC motor, offline NFQ against a PI")
     parser.add_argument("--trials", type=int, default=5)

@@ -207,7 +207,7 @@ def summarise(records: list[dict], budgets: tuple[int, ...], repetitions: int) -
 
 def main() -> None:
     from loopfit.bench.executors import read_json, run_parallel, write_json
-    from loopfit.experiment.run import environment_info
+    from loopfit.experiment.rundir import environment_info
 
     parser = argparse.ArgumentParser(description="NFQ 2005 Table 1, pole balancing")
     parser.add_argument("--repetitions", type=int, default=50)

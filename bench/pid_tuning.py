@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from loopfit.control.presets import PID_SETUPS, save_pid
-from loopfit.experiment.run import environment_info
+from loopfit.experiment.rundir import environment_info
 from loopfit.learn.pid_tuning import GAConfig, tune_pid
 from loopfit.tasks import make_task
 

@@ -93,7 +93,7 @@ def figure(results: dict, out: Path) -> Path:
 
 def main() -> None:
     from loopfit.bench.executors import write_json
-    from loopfit.experiment.run import environment_info
+    from loopfit.experiment.rundir import environment_info
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--protocol", default="nfq-pole-balancing")

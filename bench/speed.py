@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from loopfit.experiment.run import environment_info
+from loopfit.experiment.rundir import environment_info
 from loopfit.learn import MLP, MLPSpec, RpropConfig, RpropFitter
 from loopfit.learn.nfq import GreedyQController
 from loopfit.metrics import evaluate

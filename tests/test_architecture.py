@@ -42,11 +42,10 @@ PENDING: frozenset[str] = frozenset(
         "loopfit.bench.executors",
         "loopfit.bench.tables",
         "loopfit.bench.tune",
-        "loopfit.experiment.run",
     }
 )
 """Modules whose upward or nested imports are not yet removed."""
-PENDING_CYCLES = [["loopfit.experiment.compare", "loopfit.experiment.run"]]
+PENDING_CYCLES: list[list[str]] = []
 
 
 def _pending(found: list[str]) -> list[str]:

@@ -157,7 +157,7 @@ def test_resume_drops_episodes_the_record_does_not_count_and_can_extend_a_collec
 
     task = make_task("cartpole-balance")
     collect(task, tmp_path / "straight", episodes=30, seed=2)
-    real_write = collect_module._atomic_write_text
+    real_write = collect_module.atomic_write_text
     writes = []
 
     def record_lost_after_the_second_chunk(path, text):
@@ -166,10 +166,10 @@ def test_resume_drops_episodes_the_record_does_not_count_and_can_extend_a_collec
             raise KeyboardInterrupt  # the data of chunk 2 is stored, its record is not
         real_write(path, text)
 
-    monkeypatch.setattr(collect_module, "_atomic_write_text", record_lost_after_the_second_chunk)
+    monkeypatch.setattr(collect_module, "atomic_write_text", record_lost_after_the_second_chunk)
     with pytest.raises(KeyboardInterrupt):
         collect(task, tmp_path / "x", episodes=20, seed=2)
-    monkeypatch.setattr(collect_module, "_atomic_write_text", real_write)
+    monkeypatch.setattr(collect_module, "atomic_write_text", real_write)
     assert _read(tmp_path / "x").n_episodes == 20
     assert collect(task, tmp_path / "x", episodes=10, seed=2, resume=True).episodes == 10
     assert _read(tmp_path / "x").n_episodes == 10, "the uncounted chunk is gone from disk"

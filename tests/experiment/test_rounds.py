@@ -8,7 +8,7 @@ import pytest
 
 from loopfit.data import read_transitions
 from loopfit.experiment import LearnConfig, RunDirectory, learn
-from loopfit.experiment.run import _train_start
+from loopfit.experiment.rounds import train_start
 from loopfit.learn import NFQConfig, RpropConfig
 from loopfit.learn.registry import LEARNERS, learner_class, learner_config, make_learner
 from loopfit.tasks import make_task
@@ -63,16 +63,16 @@ def test_growing_start_set_starts_near_the_goal_and_grows_to_the_full_box():
     task = make_task("cartpole-regulator")
     config = _config(growing_starts=100, growing_starts_from=0.1)
     firsts = np.concatenate(
-        [_train_start(config, task, np.random.default_rng(i), 0) for i in range(200)]
+        [train_start(config, task, np.random.default_rng(i), 0) for i in range(200)]
     )
     lasts = np.concatenate(
-        [_train_start(config, task, np.random.default_rng(i), 100) for i in range(200)]
+        [train_start(config, task, np.random.default_rng(i), 100) for i in range(200)]
     )
     # x starts in [-2.3, 2.3] m: the first episodes within 10% of it, later the full box
     assert np.abs(firsts[:, 0]).max() <= 0.23 + 1e-12
     assert np.abs(lasts[:, 0]).max() > 1.5
-    halfway = _train_start(config, task, np.random.default_rng(0), 50)
-    full = _train_start(config, task, np.random.default_rng(0), 100)
+    halfway = train_start(config, task, np.random.default_rng(0), 50)
+    full = train_start(config, task, np.random.default_rng(0), 100)
     np.testing.assert_allclose(halfway, 0.55 * full)
 
 

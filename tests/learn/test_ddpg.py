@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 
 from loopfit.cli import app
 from loopfit.experiment import LearnConfig
-from loopfit.experiment.run import RunDirectory
+from loopfit.experiment.rundir import RunDirectory
 from loopfit.learn.ddpg import (
     DDPG,
     DDPGConfig,

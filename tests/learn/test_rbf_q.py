@@ -13,7 +13,7 @@ from loopfit.cli import app
 from loopfit.control import RandomController
 from loopfit.data.transitions import Transitions
 from loopfit.experiment import LearnConfig
-from loopfit.experiment.run import RunDirectory
+from loopfit.experiment.rundir import RunDirectory
 from loopfit.learn.models import ArrayModel
 from loopfit.learn.rbf_q import RBFFeatures, RBFQConfig, RBFQController, RBFQLearning
 from loopfit.learn.registry import make_learner

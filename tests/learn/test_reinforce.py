@@ -8,7 +8,7 @@ from typer.testing import CliRunner
 from loopfit.cli import app
 from loopfit.data.transitions import Transitions
 from loopfit.experiment import LearnConfig
-from loopfit.experiment.run import RunDirectory
+from loopfit.experiment.rundir import RunDirectory
 from loopfit.learn.registry import make_learner
 from loopfit.learn.reinforce import (
     REINFORCE,

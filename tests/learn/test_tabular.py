@@ -9,7 +9,7 @@ from loopfit.cli import app
 from loopfit.control.base import EpsilonGreedy
 from loopfit.control.tabular import TabularPolicy
 from loopfit.experiment import LearnConfig, learn
-from loopfit.experiment.run import RunDirectory
+from loopfit.experiment.rundir import RunDirectory
 from loopfit.learn import LEARNERS, SARSA, QLearning, TabularConfig, make_learner
 from loopfit.learn.schedules import ConstantSchedule, ExponentialSchedule, LogSchedule
 from loopfit.loop import Step, run_episodes

@@ -10,7 +10,7 @@ import pytest
 import torch
 
 from loopfit.experiment import LearnConfig, learn
-from loopfit.experiment.run import METRICS_COLUMNS
+from loopfit.experiment.rundir import METRICS_COLUMNS
 from loopfit.learn import NFQConfig, RpropConfig
 from loopfit.learn.nfq import NFQ
 from loopfit.learn.nfqca import NFQCA

@@ -276,7 +276,7 @@ def write_results(
     """
     import time
 
-    from loopfit.experiment.run import environment_info
+    from loopfit.experiment.rundir import environment_info
 
     trials = [r for r in records if "error" not in r]
     results = {

@@ -263,7 +263,7 @@ def main(
         outcomes = run_parallel(run_trial, jobs, args.workers, on_result=_report)
     outcomes.sort(key=lambda o: o.get("seed", o.get("key")))
     summaries = [o["summary"] for o in outcomes if "summary" in o]
-    from loopfit.experiment.run import environment_info
+    from loopfit.experiment.rundir import environment_info
 
     results = {
         "benchmark": benchmark,

@@ -34,8 +34,9 @@ from loopfit.control.base import (
 )
 from loopfit.data.store import TransitionStore, read_transitions
 from loopfit.data.transitions import Transitions
-from loopfit.experiment.compare import SPECS_HELP, resolve_controller
-from loopfit.experiment.run import _atomic_write_text, environment_info
+from loopfit.experiment.compare import resolve_controller
+from loopfit.experiment.controllers import ControllerSpec
+from loopfit.experiment.rundir import atomic_write_text, environment_info
 from loopfit.learn.base import epsilon_greedy
 from loopfit.loop import run_episodes
 from loopfit.tasks.base import Task
@@ -69,27 +70,20 @@ def collection_controller(
 ) -> Callable[[np.random.Generator], Controller]:
     """The controller that collects, for a chunk's Generator: ``random`` (uniform over the
     task's actions), ``uniform`` (uniform over the task's input bounds, continuous: data for
-    NFQCA and DDPG) or any spec of :func:`loopfit.experiment.compare.resolve_controller` (``pid``,
+    NFQCA and DDPG) or any other spec of :mod:`loopfit.experiment.controllers` (``pid``,
     ``lqr``, ``run:DIR[:which]``, ...) mapped onto the task's action set, epsilon-greedy with
     ``epsilon`` > 0. The spec is resolved (and a run's networks loaded) once, here."""
     if not 0.0 <= epsilon <= 1.0:
         raise ValueError(f"epsilon must be in [0, 1], got {epsilon!r}")
-    if spec == "random":
+    parsed = ControllerSpec.parse(spec, collection=True)
+    if parsed.kind == "random":
         return lambda rng: RandomController(task.actions, rng)
-    if spec == "uniform":
+    if parsed.kind == "uniform":
         bounds = task.input_bounds
         assert bounds is not None  # a Task always has them (the action set's range by default)
         low, high = np.array(bounds.low), np.array(bounds.high)
         return lambda rng: UniformRandomController(low, high, rng)
-
-    try:
-        _, designed = resolve_controller(task, spec)
-    except ValueError as e:
-        if str(e).startswith("unknown controller"):
-            raise ValueError(
-                f"unknown controller {spec!r}; valid: random, uniform, {SPECS_HELP}"
-            ) from e
-        raise
+    _, designed = resolve_controller(task, parsed)
     on_actions = on_action_set(designed, task.actions)  # reset by every rollout
     return lambda rng: epsilon_greedy(on_actions, epsilon, rng)
 
@@ -162,7 +156,7 @@ def collect(
         record.failures += int(np.sum(rollout.stats.failed))
         record.interaction_time_s = record.cycles * plant.dt_s
         record.wall_s = time.perf_counter() - started
-        _atomic_write_text(folder / "collection.json", json.dumps(asdict(record), indent=2))
+        atomic_write_text(folder / "collection.json", json.dumps(asdict(record), indent=2))
     return record
 
 

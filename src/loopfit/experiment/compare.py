@@ -1,14 +1,8 @@
 """Controllers side by side on one task: same test starts, same seed, same statistics.
 
-Controllers are named by a spec string, so learned and designed ones take part alike:
-
-* ``lqr``: discrete LQR on the plant linearised at its operating point (``LQR_SETUPS``),
-  saturated;
-* ``linear``: the NFQ 2005 linear cart-pole controller;
-* ``analytic``: the task's analytical nonlinear controller (the CSTR's, seed 000);
-* ``pid``: the task's recorded PID preset (``loopfit.control.presets``), ``pid:FILE.json`` a
-  PID saved by :func:`loopfit.control.presets.save_pid`;
-* ``run:DIR`` (or ``run:DIR:latest``): the greedy policy of a ``loopfit learn`` run directory.
+Controllers are named by a spec string (:mod:`loopfit.experiment.controllers`: ``lqr``,
+``linear``, ``analytic``, ``pid``, ``pid:FILE.json``, ``run:DIR[:best|latest]``), so learned and
+designed ones take part alike; :func:`resolve_controller` builds the controller of a spec.
 
 Continuous controllers apply their (saturated) input as is; ``discrete=True`` maps them onto
 the task's action set with :class:`~loopfit.control.base.NearestAction` first.
@@ -26,18 +20,20 @@ from loopfit.control.baselines import baseline_controllers, lqr_baseline
 from loopfit.control.linear import nfq2005_cartpole_controller
 from loopfit.control.presets import load_pid, pid_preset
 from loopfit.experiment.config import LearnConfig
-from loopfit.experiment.run import RunDirectory
+from loopfit.experiment.controllers import SPECS_HELP, ControllerSpec
+from loopfit.experiment.rundir import RunDirectory
 from loopfit.loop import Trajectories, run_episodes
 from loopfit.metrics import BatchStatistics, ResponseMetrics, batch_statistics, trajectory_metrics
 from loopfit.tasks.base import Task
 
-SPECS_HELP = "lqr, linear, analytic, pid, pid:FILE.json, run:DIR[:best|latest]"
 
-
-def resolve_controller(task: Task, spec: str) -> tuple[str, Controller]:
-    """A (label, controller) for a spec string (see the module doc)."""
+def resolve_controller(task: Task, spec: str | ControllerSpec) -> tuple[str, Controller]:
+    """A (label, controller) for a spec string or a parsed :class:`ControllerSpec` (module
+    doc); ``random`` and ``uniform`` are for collection alone
+    (:func:`loopfit.experiment.collect.collection_controller`)."""
+    parsed = ControllerSpec.parse(spec) if isinstance(spec, str) else spec
     u_max = task.actions.max(axis=0)
-    kind, _, arg = spec.partition(":")
+    kind, arg = parsed.kind, parsed.path
     if kind == "lqr" and not arg:
         lqr = lqr_baseline(task)
         if lqr is None:
@@ -57,13 +53,12 @@ def resolve_controller(task: Task, spec: str) -> tuple[str, Controller]:
             return f"PID ({Path(arg).stem})", load_pid(arg, task.plant.dt_s)
         return "PID (GA-tuned)", pid_preset(task)
     if kind == "run" and arg:
-        path, _, which = arg.partition(":")
-        run = RunDirectory(path)
+        run = RunDirectory(arg)
         if not run.config.exists():
-            raise ValueError(f"{path} is not a run directory (no config.yaml)")
+            raise ValueError(f"{arg} is not a run directory (no config.yaml)")
         learner = LearnConfig.load(run.config).learner.upper()
-        return f"{learner} ({Path(path).name})", run.load_controller(which or "best")
-    raise ValueError(f"unknown controller {spec!r}; valid: {SPECS_HELP}")
+        return f"{learner} ({Path(arg).name})", run.load_controller(parsed.which)
+    raise ValueError(f"unknown controller {str(parsed)!r}; valid: {SPECS_HELP}")
 
 
 @dataclass(frozen=True)

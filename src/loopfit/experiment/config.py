@@ -12,6 +12,7 @@ from typing import Any
 
 import yaml
 
+from loopfit.experiment.controllers import ControllerSpec
 from loopfit.learn.registry import LEARNERS, learner_class, learner_config, to_plain
 from loopfit.tasks.base import Task
 from loopfit.tasks.registry import make_task
@@ -120,6 +121,8 @@ class LearnConfig:
                 "give prior and prior_episodes >= 1 together (or neither), got "
                 f"{self.prior!r}, {self.prior_episodes!r}"
             )
+        if self.prior is not None:
+            ControllerSpec.parse(self.prior)  # an unknown spec fails here, naming the valid ones
         if not 0.0 <= self.epsilon <= 1.0:
             raise ValueError(f"epsilon must lie in [0, 1], got {self.epsilon!r}")
         if not 0 <= self.greedy_per_round <= self.episodes_per_round:

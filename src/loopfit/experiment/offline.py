@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import copy
 import csv
-import json
 import shutil
 import time
 from collections.abc import Sequence
@@ -32,13 +31,12 @@ from loopfit.data.relabel import relabel
 from loopfit.data.store import TransitionStore, read_transitions
 from loopfit.data.transitions import Transitions
 from loopfit.experiment.config import LearnConfig
-from loopfit.experiment.run import (
+from loopfit.experiment.rundir import (
     LearnSummary,
     RunDirectory,
-    _atomic_write_text,
-    _update_records,
     environment_info,
     policy_record,
+    record_policy,
 )
 from loopfit.learn.base import BatchLearner
 from loopfit.learn.fqe import rank_policies
@@ -115,7 +113,7 @@ def learn_offline(
     source = _data_file(Path(data))
     task = config.make_task()
     transitions = relabel(read_transitions(source), task)
-    learner = make_learner(config.learner, task, config.learner_settings(), seed=config.seed)
+    learner = make_learner(config.learner, task, config.settings, seed=config.seed)
     if force and run.path.exists():
         shutil.rmtree(run.path)
     run.path.mkdir(parents=True, exist_ok=True)
@@ -150,7 +148,7 @@ def learn_offline(
                     test_starts,
                     stop_on_failure=config.stop_eval_on_failure,
                 )
-                _update_records(summary, ev, plant.dt_s, learner, run)
+                record_policy(summary, ev, plant.dt_s, learner, run)
                 row.update(_evaluation_columns(ev))
             elif iteration in chosen_from:
                 kept[iteration] = copy.deepcopy(learner.networks())
@@ -158,13 +156,13 @@ def learn_offline(
             summary.wall_s = time.perf_counter() - started
             writer.writerow({**row, "wall_s": round(summary.wall_s, 3)})
             metrics_file.flush()
-            _atomic_write_text(run.summary, json.dumps(summary.to_dict(), indent=2))
+            run.write_summary(summary)
     if select == "fqe":
         _select_by_fqe(
             summary, task, transitions, type(learner), kept, run, fqe_iterations, fqe, config
         )
         summary.wall_s = time.perf_counter() - started
-        _atomic_write_text(run.summary, json.dumps(summary.to_dict(), indent=2))
+        run.write_summary(summary)
     return summary
 
 

@@ -11,7 +11,7 @@ import matplotlib
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 
-from loopfit.experiment.run import METRICS_COLUMNS
+from loopfit.experiment.rundir import METRICS_COLUMNS
 from loopfit.report.figures import (
     _subplots,
     save_figure,
@@ -184,7 +184,7 @@ def plot_learning_curves(
     title
         The title; default: the task(s) and the labels.
 
-    The panels (columns of :data:`loopfit.experiment.run.METRICS_COLUMNS`): the test-set
+    The panels (columns of :data:`loopfit.experiment.rundir.METRICS_COLUMNS`): the test-set
     cost ``eval_mean_cycles_outside_goal`` where the evaluation was complete
     (``eval_complete``), the success rate (``eval_success``: the fraction of trials whose
     evaluated policy succeeded), the failed test episodes (``eval_failures``), the training
