@@ -185,3 +185,18 @@ def test_learn_with_a_bench_config_builds_the_benchmark_trials_config(tmp_path, 
         {**overrides, "task": "cartpole-swingup", "episodes": 150, "seed": 3}
     )
     assert seen and seen[0] == trial
+
+
+def test_learn_reads_the_settings_key_and_puts_the_shorthand_flags_into_the_settings(tmp_path):
+    from loopfit.experiment import LearnConfig
+
+    settings = tmp_path / "settings.yaml"
+    settings.write_text("episodes: 1\nsettings:\n  average: 2\n  rprop:\n    epochs: 4\n")
+    out = tmp_path / "run"
+    args = ["learn", "pole-balance", "--config", str(settings), "--reinit", "--htg", "0"]
+    result = runner.invoke(app, [*args, "--no-plots", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    config = LearnConfig.load(out / "config.yaml")
+    assert config.episodes == 1 and config.settings.average == 2
+    assert config.settings.rprop.epochs == 4 and config.settings.reinitialise
+    assert config.settings.hint_to_goal_repeat == 0
