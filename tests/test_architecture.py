@@ -37,11 +37,10 @@ PENDING: frozenset[str] = frozenset(
     {
         # the restructuring in progress removes these; the list must end empty
         "loopfit.tasks.gym_env",
-        "loopfit.experiment.run",
     }
 )
 """Modules whose upward or nested imports are not yet removed."""
-PENDING_CYCLES = [["loopfit.experiment.compare", "loopfit.experiment.run"]]
+PENDING_CYCLES: list[list[str]] = []
 
 
 def _pending(found: list[str]) -> list[str]:

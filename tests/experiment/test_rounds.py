@@ -8,7 +8,7 @@ import pytest
 
 from loopfit.data import read_transitions
 from loopfit.experiment import LearnConfig, RunDirectory, learn
-from loopfit.experiment.run import _train_start
+from loopfit.experiment.rounds import train_start
 from loopfit.learn import NFQConfig, RpropConfig
 from loopfit.learn.registry import LEARNERS, learner_class, learner_config, make_learner
 from loopfit.tasks import make_task
@@ -17,7 +17,7 @@ SMALL = NFQConfig(rprop=RpropConfig(epochs=10))
 
 
 def _config(**overrides) -> LearnConfig:
-    settings = dict(task="cartpole-regulator", episodes=6, seed=2, nfq=SMALL)
+    settings = dict(task="cartpole-regulator", episodes=6, seed=2, settings=SMALL)
     return LearnConfig(**{**settings, **overrides})
 
 
@@ -63,16 +63,16 @@ def test_growing_start_set_starts_near_the_goal_and_grows_to_the_full_box():
     task = make_task("cartpole-regulator")
     config = _config(growing_starts=100, growing_starts_from=0.1)
     firsts = np.concatenate(
-        [_train_start(config, task, np.random.default_rng(i), 0) for i in range(200)]
+        [train_start(config, task, np.random.default_rng(i), 0) for i in range(200)]
     )
     lasts = np.concatenate(
-        [_train_start(config, task, np.random.default_rng(i), 100) for i in range(200)]
+        [train_start(config, task, np.random.default_rng(i), 100) for i in range(200)]
     )
     # x starts in [-2.3, 2.3] m: the first episodes within 10% of it, later the full box
     assert np.abs(firsts[:, 0]).max() <= 0.23 + 1e-12
     assert np.abs(lasts[:, 0]).max() > 1.5
-    halfway = _train_start(config, task, np.random.default_rng(0), 50)
-    full = _train_start(config, task, np.random.default_rng(0), 100)
+    halfway = train_start(config, task, np.random.default_rng(0), 50)
+    full = train_start(config, task, np.random.default_rng(0), 100)
     np.testing.assert_allclose(halfway, 0.55 * full)
 
 
@@ -83,8 +83,10 @@ def test_learning_config_validates_new_settings():
         _config(growing_starts=10, growing_starts_from=0.0)
     with pytest.raises(ValueError, match="unknown learner 'dqn'"):
         _config(learner="dqn")
-    with pytest.raises(ValueError, match="not `options`"):
-        _config(options={"hidden": [3]})
+    with pytest.raises(ValueError, match="not `options`"):  # the old format's other key
+        LearnConfig.from_dict({"options": {"hidden": [3]}})
+    with pytest.raises(TypeError, match="must be a NFVIConfig"):
+        _config(learner="nfvi")  # NFQ's settings given to another learner
 
 
 def test_registry_builds_learners_and_their_settings():
@@ -101,7 +103,7 @@ def test_registry_builds_learners_and_their_settings():
 
 
 def test_config_with_options_round_trips_through_yaml(tmp_path):
-    config = dataclasses.replace(_config(), learner="nfqca", options={"critic_hidden": [4, 4]})
+    config = dataclasses.replace(_config(), learner="nfqca", settings={"critic_hidden": [4, 4]})
     config.save(tmp_path / "c.yaml")
     assert LearnConfig.load(tmp_path / "c.yaml") == config
 
@@ -124,7 +126,7 @@ def test_the_loop_runs_any_registered_learner_and_rebuilds_its_controller(
         seed=1,
         epsilon=0.2,
         learner=learner,
-        options=options,
+        settings=options,
     )
     summary = learn(config, tmp_path / "run")
     run = RunDirectory(tmp_path / "run")

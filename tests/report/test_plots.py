@@ -10,7 +10,7 @@ import pytest
 import torch
 
 from loopfit.experiment import LearnConfig, learn
-from loopfit.experiment.run import METRICS_COLUMNS
+from loopfit.experiment.rundir import METRICS_COLUMNS
 from loopfit.learn import NFQConfig, RpropConfig
 from loopfit.learn.nfq import NFQ
 from loopfit.learn.nfqca import NFQCA
@@ -84,7 +84,7 @@ def pole_run(tmp_path_factory):
     """A real two-episode NFQ run on pole-balance (a few seconds)."""
     out = tmp_path_factory.mktemp("runs") / "pole"
     config = LearnConfig(
-        task="pole-balance", episodes=2, seed=1, nfq=NFQConfig(rprop=RpropConfig(epochs=5))
+        task="pole-balance", episodes=2, seed=1, settings=NFQConfig(rprop=RpropConfig(epochs=5))
     )
     learn(config, out)
     return out

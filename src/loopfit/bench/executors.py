@@ -24,7 +24,7 @@ import numpy as np
 
 from loopfit.bench.store import publish
 from loopfit.control import RandomController
-from loopfit.experiment.run import environment_info
+from loopfit.experiment.rundir import environment_info
 from loopfit.loop import run_episodes
 from loopfit.progress import track
 

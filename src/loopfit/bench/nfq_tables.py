@@ -28,7 +28,7 @@ from loopfit.bench.executors import run_parallel, write_json
 from loopfit.bench.store import default_out, publish
 from loopfit.control.baselines import baseline_controllers
 from loopfit.experiment import LearnConfig, RunDirectory, learn
-from loopfit.experiment.run import environment_info
+from loopfit.experiment.rundir import environment_info
 from loopfit.metrics import evaluate
 from loopfit.tasks import make_task
 

@@ -26,7 +26,7 @@ import numpy as np
 
 from loopfit.bench.executors import read_json, write_json
 from loopfit.bench.store import publish
-from loopfit.experiment.run import environment_info
+from loopfit.experiment.rundir import environment_info
 from loopfit.tasks import make_task
 
 

@@ -42,7 +42,7 @@ from loopfit.bench.executors import random_episodes, read_json, run_parallel, wr
 from loopfit.bench.store import default_out, publish
 from loopfit.control.presets import pid_preset
 from loopfit.data.relabel import hindsight_set_points, relabel
-from loopfit.experiment.run import environment_info
+from loopfit.experiment.rundir import environment_info
 from loopfit.learn import NFQ, NFQConfig
 from loopfit.learn.fqe import rank_policies
 from loopfit.loop import run_episodes

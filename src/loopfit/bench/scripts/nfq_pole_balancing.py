@@ -46,7 +46,7 @@ import numpy as np
 
 from loopfit.bench.executors import random_episodes, read_json, run_parallel, write_json
 from loopfit.bench.store import default_out, publish
-from loopfit.experiment.run import environment_info
+from loopfit.experiment.rundir import environment_info
 from loopfit.learn import NFQ, NFQConfig, RpropConfig
 from loopfit.learn.fqe import rank_policies
 from loopfit.learn.registry import learner_config, make_learner

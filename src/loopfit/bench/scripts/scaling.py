@@ -28,7 +28,7 @@ import numpy as np
 
 from loopfit.bench.executors import write_json
 from loopfit.bench.store import default_out, publish
-from loopfit.experiment.run import environment_info
+from loopfit.experiment.rundir import environment_info
 from loopfit.report.figures import _subplots, save_figure
 
 

@@ -23,7 +23,7 @@ import torch
 
 from loopfit.bench.scripts import nfq_mountaincar, quadrotor_study
 from loopfit.experiment import LearnConfig, learn
-from loopfit.experiment.run import environment_info
+from loopfit.experiment.rundir import environment_info
 from loopfit.learn import MLP, MLPSpec, RpropConfig, RpropFitter
 from loopfit.learn.nfq import GreedyQController
 from loopfit.metrics import evaluate
