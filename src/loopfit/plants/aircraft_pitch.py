@@ -61,7 +61,7 @@ def aircraft_pitch_params() -> LinearParams:
 class AircraftPitch(LinearPlant):
     """Aircraft pitch plant; see the module docstring for equations, units and sources."""
 
-    name = "aircraft-pitch"
+    name = "aircraft_pitch"
     state_variables = (
         Variable("alpha", "rad", "angle of attack"),
         Variable("q", "rad/s", "pitch rate in the tutorial's scaling (theta_dot = 56.7 q)"),

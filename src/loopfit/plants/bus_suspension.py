@@ -130,7 +130,7 @@ class BusSuspensionParams:
 class BusSuspension(LinearPlant):
     """Bus suspension plant; see the module docstring for equations, units and sources."""
 
-    name = "bus-suspension"
+    name = "bus_suspension"
     state_variables = (
         Variable("x1", "m", "body position X1"),
         Variable("x2", "m/s", "body velocity X1_dot"),

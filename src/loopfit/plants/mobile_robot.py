@@ -68,7 +68,7 @@ class MobileRobotParams:
 class MobileRobot(Plant):
     """Mobile robot plant; see the module docstring for equations, units and sources."""
 
-    name = "mobile-robot"
+    name = "mobile_robot"
     state_variables = (
         Variable("p", "m", "position along the line"),
         Variable("v", "m/s", "speed"),

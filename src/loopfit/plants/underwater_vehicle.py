@@ -96,7 +96,7 @@ class UnderwaterVehicleParams:
 class UnderwaterVehicle(Plant):
     """Underwater vehicle plant; see the module docstring for equations, units and sources."""
 
-    name = "underwater-vehicle"
+    name = "underwater_vehicle"
     state_variables = (Variable("v", "m/s", "surge velocity"),)
     input_variables = (Variable("u", "N", "thrust"),)
 

@@ -30,7 +30,7 @@ MAP_VARIABLES: dict[str, tuple[str, str]] = {
     "quadrotor": ("z_err", "z_dot"),
     "quadrotor+history": ("z_err", "z_dot"),
     "cstr": ("x1", "x2"),
-    "mobile-robot": ("e", "v"),
+    "mobile_robot": ("e", "v"),
 }
 """The two state variables of a plant's value map (seed 002 fig. 7 plots the dribbling
 task's value over two variables); other plants use their first two state variables."""
