@@ -7,7 +7,7 @@ import pytest
 from typer.testing import CliRunner
 
 from loopfit.cli import app
-from loopfit.control.presets import PID_SETUPS, load_pid, save_pid
+from loopfit.control.presets import load_pid, pid_setup, save_pid
 from loopfit.experiment.compare import compare, resolve_controller
 from loopfit.tasks import make_task
 
@@ -47,7 +47,7 @@ def test_compare_runs_end_to_end_with_a_learned_controller(tmp_path):
 def test_unknown_or_unavailable_controllers_are_clear_errors():
     result = runner.invoke(app, ["compare", "cartpole-regulator", "--controllers", "mpc"])
     assert result.exit_code == 2 and "valid: lqr, linear" in result.output
-    with pytest.raises(ValueError, match="cart-pole only"):
+    with pytest.raises(ValueError, match="no designed controller 'nfq2005-linear'"):
         resolve_controller(make_task("pole-balance"), "linear")
     with pytest.raises(ValueError, match="no tuned PID recorded"):
         resolve_controller(make_task("pole-balance"), "pid")
@@ -70,7 +70,7 @@ def test_same_starts_same_statistics_and_discrete_mapping():
 def test_saved_pid_round_trips(tmp_path):
     task = make_task("quadrotor-altitude")
     gains = np.array([[100.0, 1.0, 40.0]])
-    path = save_pid(tmp_path / "pid.json", PID_SETUPS[task.name], gains, seed=0)
+    path = save_pid(tmp_path / "pid.json", pid_setup(task), gains, seed=0)
     pid = load_pid(path, task.plant.dt_s)
     np.testing.assert_array_equal(pid.gains, gains)
     assert pid.bias == 121.0 and pid.quantum == 1.0 and pid.windup[0] == 0.5

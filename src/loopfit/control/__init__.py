@@ -1,5 +1,9 @@
-"""Controllers: the batched interface, PID, linear state feedback, LQR, random and greedy."""
+"""Controllers: the batched interface, PID, linear state feedback, LQR, random and greedy.
 
+Importing the package registers every designed controller kind (:mod:`loopfit.control.designed`).
+"""
+
+from loopfit.control.analytic import CstrLinearisingController, MaglevScheduledLQR
 from loopfit.control.base import (
     ConstantController,
     Controller,
@@ -9,6 +13,7 @@ from loopfit.control.base import (
     RandomController,
     UniformRandomController,
 )
+from loopfit.control.designed import designed_controller, register_designed
 from loopfit.control.linear import LinearStateFeedback, nfq2005_cartpole_controller
 from loopfit.control.lqr import LQRDesign, design_lqr
 from loopfit.control.multipoint import MultiPointController, bang_bang
@@ -18,10 +23,12 @@ __all__ = [
     "PID",
     "ConstantController",
     "Controller",
+    "CstrLinearisingController",
     "DiscreteController",
     "EpsilonGreedy",
     "LQRDesign",
     "LinearStateFeedback",
+    "MaglevScheduledLQR",
     "MultiPointController",
     "NearestAction",
     "PIDChannel",
@@ -30,5 +37,7 @@ __all__ = [
     "UniformRandomController",
     "bang_bang",
     "design_lqr",
+    "designed_controller",
     "nfq2005_cartpole_controller",
+    "register_designed",
 ]

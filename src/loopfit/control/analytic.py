@@ -26,8 +26,10 @@ import control
 import numpy as np
 
 from loopfit.control.base import Controller
+from loopfit.control.designed import register_designed
 from loopfit.plants.cstr import CstrParams
 from loopfit.plants.maglev import MaglevParams
+from loopfit.tasks.base import Task
 
 
 class CstrLinearisingController(Controller):
@@ -118,3 +120,21 @@ class MaglevScheduledLQR(Controller):
         deviation = np.stack([gap - set_point, speed, current - current_eq], axis=1)
         voltage = self.params.resistance_ohm * current_eq - deviation @ self.K
         return np.clip(voltage, self.u_min, self.u_max)[:, None]
+
+
+@register_designed("cstr-linearising", "analytical nonlinear")
+def cstr_linearising_for(task: Task) -> CstrLinearisingController:
+    """The reactor's linearising controller towards the centre of the task's goal in x2."""
+    if task.goal is None:
+        raise ValueError(f"task {task.name!r} has no goal set to take the set-point x2_d from")
+    x2_d = float(task.goal.centre()[task.plant.state_index("x2")])
+    return CstrLinearisingController(task.plant.params, x2_d)
+
+
+@register_designed("maglev-scheduled-lqr", "LQR (set-point scheduled)", lqr=True)
+def maglev_scheduled_lqr_for(task: Task) -> MaglevScheduledLQR:
+    """The maglev's set-point-scheduled LQR, its voltage clipped to the task's action span."""
+    u_min, u_max = task.actions.min(axis=0), task.actions.max(axis=0)
+    return MaglevScheduledLQR(
+        task.plant.params, task.plant.dt_s, u_min=float(u_min[0]), u_max=float(u_max[0])
+    )

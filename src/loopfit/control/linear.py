@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from loopfit.control.base import Controller
+from loopfit.control.designed import register_designed
+from loopfit.tasks.base import Task
 
 
 class LinearStateFeedback(Controller):
@@ -47,3 +49,9 @@ def nfq2005_cartpole_controller(u_limit_n: float = 10.0) -> LinearStateFeedback:
     r_theta, r_theta_dot, r_x, r_x_dot = 30.61, 7.77, 0.45, 1.72
     K = -np.array([[r_x, r_x_dot, r_theta, r_theta_dot]])
     return LinearStateFeedback(K, u_min=-u_limit_n, u_max=u_limit_n)
+
+
+@register_designed("nfq2005-linear", "linear (NFQ 2005)")
+def nfq2005_for(task: Task) -> LinearStateFeedback:
+    """The NFQ 2005 linear controller saturated to the task's largest action [N]."""
+    return nfq2005_cartpole_controller(float(task.actions.max(axis=0)[0]))

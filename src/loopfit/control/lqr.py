@@ -1,4 +1,8 @@
-"""LQR design on a plant linearised at an operating point, with python-control."""
+"""LQR design on a plant linearised at an operating point, with python-control.
+
+:func:`task_lqr_design` designs a task's LQR from the weights its profile records
+(:class:`loopfit.tasks.profile.LQRWeights`); it is the designed controller kind ``"lqr"``.
+"""
 
 from __future__ import annotations
 
@@ -8,8 +12,10 @@ from typing import Literal
 import control
 import numpy as np
 
+from loopfit.control.designed import register_designed
 from loopfit.control.linear import LinearStateFeedback
 from loopfit.plants.base import Plant
+from loopfit.tasks.base import Task
 
 
 @dataclass(frozen=True)
@@ -99,3 +105,25 @@ def design_lqr(
     else:
         K, _, poles = control.lqr(A, B, Q, R)
     return LQRDesign(np.asarray(K), A, B, Q, R, x0, u0, discrete, plant.dt_s, np.asarray(poles))
+
+
+def task_lqr_design(task: Task) -> LQRDesign:
+    """Discrete LQR for the task's plant with the weights of its profile (``profile.lqr``)."""
+    weights = task.profile.lqr
+    if weights is None:
+        raise KeyError(f"task {task.name!r} records no LQR weights (its profile's lqr is None)")
+    x0 = None
+    if weights.at_hint_state:
+        if task.hint_states is None:
+            raise ValueError(f"task {task.name!r} has no hint state to linearise the LQR at")
+        x0 = np.asarray(task.hint_states[0], dtype=np.float64)
+    return design_lqr(
+        task.plant, weights.Q, weights.R, x0=x0, discrete=True, linearisation=weights.linearisation
+    )
+
+
+@register_designed("lqr", "LQR", lqr=True)
+def task_lqr(task: Task) -> LinearStateFeedback:
+    """The task's LQR (:func:`task_lqr_design`) saturated to the span of its action set."""
+    u_min, u_max = task.actions.min(axis=0), task.actions.max(axis=0)
+    return task_lqr_design(task).controller(u_min, u_max)

@@ -21,30 +21,14 @@ sets is evaluated in one batched closed-loop run (see :mod:`loopfit.learn.pid_tu
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, fields
 
 import numpy as np
 
 from loopfit.control.base import Controller, IncrementalOutput
+from loopfit.tasks.profile import PIDChannel, PIDStructure
 
-
-@dataclass(frozen=True)
-class PIDChannel:
-    """One error channel: observation column ``index``, its set-point and how to differentiate."""
-
-    index: int
-    setpoint: float = 0.0
-    derivative_on: str = "measurement"
-    windup: float = np.inf
-
-    def __post_init__(self) -> None:
-        if self.derivative_on not in ("measurement", "error"):
-            raise ValueError(
-                f"derivative_on must be 'measurement' or 'error', got {self.derivative_on!r}"
-            )
-        if not self.windup > 0:
-            raise ValueError(f"windup must be positive (inf: no clamp), got {self.windup!r}")
+__all__ = ["PID", "PIDChannel", "PIDSetup"]
 
 
 class PID(Controller):
@@ -154,37 +138,17 @@ class PID(Controller):
 
 
 @dataclass(frozen=True)
-class PIDSetup:
-    """Everything but the gains of a PID for a task: channels, bias, limits, quantisation."""
+class PIDSetup(PIDStructure):
+    """A :class:`~loopfit.tasks.profile.PIDStructure` that builds its controller."""
 
-    channels: tuple[PIDChannel, ...]
-    bias: float = 0.0
-    u_min: float = -np.inf
-    u_max: float = np.inf
-    quantum: float | None = None
-    scale: tuple[float, ...] | None = None  # gains = genome * scale, per (channel, gain)
-    increment_of: int | None = None  # the task integrates its input: output u - obs[index]
-    max_step: float = np.inf  # the largest input step of an incremental output
-
-    def gains(self, genomes: np.ndarray) -> np.ndarray:
-        """Genomes (P, 3C) -> per-episode gains (P, C, 3)."""
-        g = np.asarray(genomes, dtype=np.float64)
-        scale = np.ones(g.shape[-1]) if self.scale is None else np.asarray(self.scale)
-        return (g * scale).reshape(*g.shape[:-1], len(self.channels), 3)
+    @classmethod
+    def of(cls, structure: PIDStructure) -> PIDSetup:
+        """The setup of a structure recorded in a task profile."""
+        return cls(**{f.name: getattr(structure, f.name) for f in fields(structure)})
 
     def controller(self, gains: np.ndarray, dt_s: float) -> Controller:
+        """The PID with ``gains`` (C, 3) or (B, C, 3) at control period ``dt_s`` [s]."""
         pid = PID(gains, self.channels, dt_s, self.bias, self.u_min, self.u_max, self.quantum)
         if self.increment_of is None:
             return pid
         return IncrementalOutput(pid, self.increment_of, self.max_step)
-
-    def as_dict(self) -> dict[str, Any]:
-        return {
-            "channels": [vars(c) for c in self.channels],
-            "bias": self.bias,
-            "u_min": self.u_min,
-            "u_max": self.u_max,
-            "quantum": self.quantum,
-            "increment_of": self.increment_of,
-            "max_step": self.max_step,
-        }

@@ -2,9 +2,8 @@
 
 Controllers are named by a spec string, so learned and designed ones take part alike:
 
-* ``lqr``: discrete LQR on the plant linearised at its operating point (``LQR_SETUPS``),
-  saturated;
-* ``linear``: the NFQ 2005 linear cart-pole controller;
+* ``lqr``: the task's LQR (its profile's weights, or the maglev's scheduled LQR), saturated;
+* ``linear``: the NFQ 2005 linear cart-pole controller (tasks whose profile lists it);
 * ``analytic``: the task's analytical nonlinear controller (the CSTR's, seed 000);
 * ``pid``: the task's recorded PID preset (``loopfit.control.presets``), ``pid:FILE.json`` a
   PID saved by :func:`loopfit.control.presets.save_pid`;
@@ -23,7 +22,7 @@ import numpy as np
 
 from loopfit.control.base import Controller, on_action_set
 from loopfit.control.baselines import baseline_controllers, lqr_baseline
-from loopfit.control.linear import nfq2005_cartpole_controller
+from loopfit.control.designed import designed_controller
 from loopfit.control.presets import load_pid, pid_preset
 from loopfit.experiment.config import LearnConfig
 from loopfit.experiment.run import RunDirectory
@@ -36,17 +35,14 @@ SPECS_HELP = "lqr, linear, analytic, pid, pid:FILE.json, run:DIR[:best|latest]"
 
 def resolve_controller(task: Task, spec: str) -> tuple[str, Controller]:
     """A (label, controller) for a spec string (see the module doc)."""
-    u_max = task.actions.max(axis=0)
     kind, _, arg = spec.partition(":")
     if kind == "lqr" and not arg:
         lqr = lqr_baseline(task)
         if lqr is None:
-            raise ValueError(f"no LQR setup for plant {task.plant.name!r} of task {task.name!r}")
+            raise ValueError(f"task {task.name!r} has no LQR in its profile")
         return lqr
     if kind == "linear" and not arg:
-        if task.plant.name != "cartpole":
-            raise ValueError("the NFQ 2005 linear controller exists for the cart-pole only")
-        return "linear (NFQ 2005)", nfq2005_cartpole_controller(float(u_max[0]))
+        return designed_controller(task, "nfq2005-linear")
     if kind == "analytic" and not arg:
         analytic = baseline_controllers(task).get("analytical nonlinear")
         if analytic is None:

@@ -19,22 +19,6 @@ import numpy as np
 from loopfit.bench.tables import bench_function, bench_module, script_table
 from loopfit.report.html import Page, markdown_table
 
-MAP_VARIABLES: dict[str, tuple[str, str]] = {
-    "cartpole": ("theta", "theta_dot"),
-    "double_cartpole": ("theta1", "theta1_dot"),
-    "pole": ("theta", "theta_dot"),
-    "pendulum": ("theta", "theta_dot"),
-    "mountain_car": ("p", "v"),
-    "maglev": ("e", "d_dot"),
-    "dc_motor": ("E", "w"),
-    "quadrotor": ("z_err", "z_dot"),
-    "quadrotor+history": ("z_err", "z_dot"),
-    "cstr": ("x1", "x2"),
-    "mobile_robot": ("e", "v"),
-}
-"""The two state variables of a plant's value map (seed 002 fig. 7 plots the dribbling
-task's value over two variables); other plants use their first two state variables."""
-
 REPORT_STARTS = 100
 """Test starts the report's statistics table and trajectories run (the first of the test set):
 a report should take seconds; the run's own evaluation on the full test set is beside it."""
@@ -60,12 +44,9 @@ def write_report(path: str | Path, out: str | Path | None = None) -> Path:
 
 
 def map_variables(task: Any) -> tuple[str, str] | None:
-    """The value-map variables of ``task``'s plant, or ``None`` for a one-state plant."""
-    names = task.plant.state_names
-    chosen = MAP_VARIABLES.get(task.plant.name)
-    if chosen is not None and all(v in names for v in chosen):
-        return chosen
-    return (names[0], names[1]) if len(names) >= 2 else None
+    """The value-map variables of ``task`` (its profile's, else the plant's first two state
+    variables), or ``None`` for a one-state plant."""
+    return task.profile.value_map(task.plant.state_names)
 
 
 def _stamp() -> str:

@@ -14,6 +14,7 @@ import numpy as np
 
 from loopfit.plants.base import Plant
 from loopfit.tasks.costs import Cost, MinimumTimeCost
+from loopfit.tasks.profile import TaskProfile
 from loopfit.tasks.regions import Box
 
 Observation = Callable[[np.ndarray], np.ndarray]
@@ -91,6 +92,9 @@ class Task:
     start_sampler
         Draws start states where boxes cannot describe them (a Gymnasium environment's reset,
         history-augmented states); used for both training and test starts instead of the boxes.
+    profile
+        Designed controllers, value-map variables and picture (:mod:`loopfit.tasks.profile`);
+        a transformation of the task derives its own.
 
     The stochastic parts draw from the Generator the closed loop is given (seeded: same seed,
     same episodes).
@@ -121,6 +125,7 @@ class Task:
     exogenous: Exogenous | None = None
     start_sampler: StartSampler | None = None
     fixed_test_starts: np.ndarray | None = None
+    profile: TaskProfile = field(default_factory=TaskProfile)
 
     def __post_init__(self) -> None:
         actions = np.asarray(self.actions, dtype=np.float64)

@@ -9,11 +9,37 @@ import numpy as np
 from loopfit.plants.cartpole import CartPole
 from loopfit.tasks.base import Task
 from loopfit.tasks.costs import AvoidanceCost, MinimumTimeCost
+from loopfit.tasks.profile import LQRWeights, PIDChannel, PIDPreset, PIDStructure, TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
 
 FORCE_N = 10.0
 _NAMES = ("x", "x_dot", "theta", "theta_dot")
+
+PROFILE = TaskProfile(
+    # the linear controller of Riedmiller (2005) "Neural fitted Q iteration" (ECML), then the
+    # LQR with weights chosen on the regulator's test set (docs/benchmarks.md): heavier weights
+    # act faster but saturate the +-10 N input and start to fail from the wider test starts
+    designed=("nfq2005-linear", "lqr"),
+    lqr=LQRWeights(np.diag([10.0, 1.0, 10.0, 1.0]), np.array([[0.1]])),
+    map_variables=("theta", "theta_dot"),
+)
+"""Designed controllers and value map of every cart-pole task that observes the state."""
+
+REGULATOR_PID = PIDPreset(
+    # PID-style state feedback: one PID on the cart position and one on the pole angle, summed
+    # (derivatives on the measurement). Both gains are negative in this plant's convention (a
+    # positive force decreases theta_ddot), hence the gene scales.
+    PIDStructure(
+        (PIDChannel(0, setpoint=0.0, windup=1.0), PIDChannel(2, setpoint=0.0, windup=1.0)),
+        u_min=-FORCE_N,
+        u_max=FORCE_N,
+        scale=(-1.0, -0.1, -2.0, -30.0, -1.0, -8.0),
+    ),
+    # loopfit bench pid-tuning (seed 0, 2026-12-14); (kp, ki, kd) per channel
+    gains=((-2.260515, -0.052269, -2.196111), (-31.910302, -0.204294, -3.077026)),
+)
+"""The GA-tuned PID of ``cartpole-regulator``."""
 
 
 def _box(**bounds: tuple[float, float] | float) -> Box:
@@ -51,6 +77,7 @@ def cartpole_regulator() -> Task:
         test_cycles=3000,
         cost=MinimumTimeCost(0.01),
         gamma=0.98,
+        profile=dataclasses.replace(PROFILE, pid=REGULATOR_PID),
     )
 
 
@@ -75,6 +102,7 @@ def cartpole_balance() -> Task:
         test_cycles=3000,
         cost=AvoidanceCost(),
         gamma=0.95,
+        profile=PROFILE,
     )
 
 

@@ -58,6 +58,7 @@ import numpy as np
 
 from loopfit.plants.cartpole import CartPole
 from loopfit.tasks.base import Task
+from loopfit.tasks.cartpole import PROFILE
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
 
@@ -142,4 +143,5 @@ def cartpole_swingup() -> Task:
         observe=observe_cos_sin,
         hint_states=np.zeros((1, 4)),
         input_bounds=Box((-FORCE_N,), (FORCE_N,)),
+        profile=PROFILE.without_designs(),  # the state feedbacks do not see cos/sin theta
     )

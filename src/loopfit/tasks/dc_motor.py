@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -10,6 +10,7 @@ from loopfit.plants.dc_motor import DCMotor
 from loopfit.tasks.base import Task
 from loopfit.tasks.costs import MinimumTimeCost
 from loopfit.tasks.noise import GaussianNoise
+from loopfit.tasks.profile import PIDChannel, PIDPreset, PIDStructure, TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
 
@@ -26,6 +27,29 @@ NOISE_STD = (0.05, 0.0, 0.005, 0.005)
 """Measurement noise on (I [A], U [V], E [rad/s], w [rad/s]); U is the controller's own."""
 SET_POINT_PERIOD = 100
 """Tracking task: a new set-point every 100 cycles (3.3 s)."""
+
+PROFILE = TaskProfile(map_variables=("E", "w"))
+"""Value map of the DC motor tasks: the speed error over the speed."""
+
+SPEED_PI = PIDPreset(
+    # A PI on the speed error (Riedmiller et al. 2009, "Reinforcement learning for robot
+    # soccer", compare against one): the observation is (I, U, E, w) with E = w_d - w, so the
+    # PI acts on column 2 (set-point 0: its error is -E, hence negative gains) and produces the
+    # voltage U, which the task's integrating input turns into the step U_cmd - U (column 1),
+    # clipped to the action set's +-0.3 V per cycle. No derivative term (kd scale 0); U
+    # saturates at +-24 V.
+    PIDStructure(
+        (PIDChannel(2, setpoint=0.0, windup=1.0),),
+        u_min=-24.0,
+        u_max=24.0,
+        scale=(-30.0, -300.0, 0.0),
+        increment_of=1,
+        max_step=0.3,
+    ),
+    # loopfit bench pid-tuning --tasks dcmotor-speed (seed 0, 2026-12-14): a PI, kd fixed at 0
+    gains=((-22.467176, -10.569567, 0.0),),
+)
+"""The GA-tuned PI of ``dcmotor-speed``."""
 
 
 def _box(**bounds: tuple[float, float] | float) -> Box:
@@ -102,6 +126,7 @@ def _task(name: str, description: str, **overrides: object) -> Task:
         observe=_observe,
         hint_states=_hint_states(motor),
         observation_noise=GaussianNoise(NOISE_STD),
+        profile=PROFILE,
     )
     settings.update(overrides)
     return Task(**settings)  # type: ignore[arg-type]
@@ -125,6 +150,7 @@ def dcmotor_speed() -> Task:
     return _task(
         "dcmotor-speed",
         "seed 002: regulate a DC motor's speed to a set-point under an unknown load (NoTG)",
+        profile=replace(PROFILE, pid=SPEED_PI),
     )
 
 

@@ -27,6 +27,7 @@ import numpy as np
 from loopfit.plants.double_cartpole import DoubleCartPole
 from loopfit.tasks.base import Task
 from loopfit.tasks.costs import AvoidanceCost, MinimumTimeCost, Tanh2Cost
+from loopfit.tasks.profile import LQRWeights, TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
 
@@ -35,6 +36,15 @@ VOLTAGE_LEVELS_V = (-6.0, -3.0, 0.0, 3.0, 6.0)
 TRACK_HALF_M = 0.3
 ANGLE_MAX_RAD = 0.25
 _NAMES = ("x", "x_dot", "theta1", "theta1_dot", "theta2", "theta2_dot")
+
+PROFILE = TaskProfile(
+    # the LQR weights with which tests/tasks/test_double_cartpole_tasks.py shows that the start
+    # sets are solvable with the five voltage levels
+    designed=("lqr",),
+    lqr=LQRWeights(np.diag([100.0, 10.0, 100.0, 1.0, 100.0, 1.0]), np.array([[1.0]])),
+    map_variables=("theta1", "theta1_dot"),
+)
+"""Designed controller and value map of the double cart-pole tasks."""
 
 
 def _box(**bounds: tuple[float, float] | float) -> Box:
@@ -74,6 +84,7 @@ def double_cartpole_balance() -> Task:
         cost=AvoidanceCost(),
         gamma=0.98,
         input_bounds=Box((-VOLTAGE_MAX_V,), (VOLTAGE_MAX_V,)),
+        profile=PROFILE,
     )
 
 
@@ -128,4 +139,5 @@ def double_cartpole_regulator() -> Task:
         cost=MinimumTimeCost(0.01),
         gamma=0.98,
         input_bounds=Box((-VOLTAGE_MAX_V,), (VOLTAGE_MAX_V,)),
+        profile=PROFILE,
     )

@@ -18,6 +18,7 @@ import numpy as np
 from loopfit.plants.base import Plant, Variable
 from loopfit.tasks.base import Task
 from loopfit.tasks.markov import BaseStateCost, extend_box, shift_exogenous
+from loopfit.tasks.profile import TaskProfile
 from loopfit.tasks.regions import Box
 
 
@@ -121,4 +122,17 @@ def with_integrating_input(
         start_sampler=None,
         fixed_test_starts=None if task.fixed_test_starts is None else lift(task.fixed_test_starts),
         exogenous=shift_exogenous(task.exogenous, n),
+        profile=_integrating_profile(task, float(span.max())),
     )
+
+
+def _integrating_profile(task: Task, max_step: float) -> TaskProfile:
+    """The base task's profile behind the integrating input: picture and map variables, and
+    its PID (one input) with an incremental output from the held input, at most ``max_step``
+    per cycle; the state-feedback designs do not apply to the increments."""
+    profile = task.profile.without_designs()
+    pid = task.profile.pid
+    if pid is None or task.plant.input_dim != 1 or pid.structure.increment_of is not None:
+        return profile
+    held_column = task.observation(task.test_start_states(1, seed=0)).shape[1]
+    return dataclasses.replace(profile, pid=pid.incremental(held_column, max_step))

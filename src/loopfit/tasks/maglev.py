@@ -7,12 +7,16 @@ import numpy as np
 from loopfit.plants.maglev import Maglev
 from loopfit.tasks.base import Task
 from loopfit.tasks.costs import Tanh2Cost
+from loopfit.tasks.profile import TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
 
 _NAMES = ("d", "d_dot", "I", "e")
 VOLTAGE_MAX_V = 24.0
 GOAL_TOLERANCE_M = 0.0005
+
+PROFILE = TaskProfile(designed=("maglev-scheduled-lqr",), map_variables=("e", "d_dot"))
+"""The set-point-scheduled LQR (its set-point moves the operating point) and the value map."""
 
 
 def _box(**bounds: tuple[float, float] | float) -> Box:
@@ -59,4 +63,5 @@ def maglev_regulator() -> Task:
         n_test_starts=200,
         hint_states=hints,
         input_bounds=Box((0.0,), (VOLTAGE_MAX_V,)),
+        profile=PROFILE,
     )

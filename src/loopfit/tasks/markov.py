@@ -193,6 +193,7 @@ def with_history(task: Task, lags: int = 1, input_lags: int = 0, name: str | Non
         fixed_test_starts=(
             None if task.fixed_test_starts is None else plant.lift(task.fixed_test_starts)
         ),
+        profile=task.profile.without_designs(),  # designed for the plant state, not the history
     )
 
 
@@ -233,6 +234,7 @@ def with_action_repeat(task: Task, repeat: int, name: str | None = None) -> Task
         plant=plant,
         train_cycles=max(1, task.train_cycles // repeat),
         test_cycles=max(1, task.test_cycles // repeat),
+        profile=task.profile.without_designs(),  # designed for the base control period
     )
 
 

@@ -7,6 +7,7 @@ import numpy as np
 from loopfit.plants.mobile_robot import MobileRobot
 from loopfit.tasks.base import Task
 from loopfit.tasks.costs import MinimumTimeCost
+from loopfit.tasks.profile import TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
 
@@ -52,4 +53,5 @@ def mobile_robot_positioning() -> Task:
         n_test_starts=200,
         observe=_observe,
         hint_states=np.array([[0.0, 0.0, 0.0]]),
+        profile=TaskProfile(map_variables=("e", "v")),
     )

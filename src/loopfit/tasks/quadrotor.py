@@ -12,10 +12,15 @@ from loopfit.tasks.base import Task
 from loopfit.tasks.costs import AbsoluteInputCost, QuadraticCost, SumCost, Tanh2Cost
 from loopfit.tasks.integrating import with_integrating_input
 from loopfit.tasks.markov import with_history
+from loopfit.tasks.profile import PIDChannel, PIDPreset, PIDStructure, TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
 
 _NAMES = ("z_err", "z_dot", "omega", "z_d")
+HOVER_PWM = 121.0
+"""The pwm near which the quadrotor hovers ("A reinforcement learning study for quadrotor
+altitude control", specialization project thesis): v_g, the PID's feed-forward; the model's
+exact hover level is ``Quadrotor().hover()[1]`` = 121.11."""
 SET_POINT_M = 3.0
 """Seed 001 sect. 4.3.1: z_d "was set to 3 in all cases"."""
 PWM_OFFSETS = (-40.0, -10.0, -3.0, -1.0, 0.0, 1.0, 3.0, 10.0, 40.0)
@@ -60,7 +65,7 @@ class AltitudeCost:
     k_v: float = 1e-3
     k_dv: float = 1e-3
     k_zdot: float = 1e-2
-    hover_pwm: float = 121.0
+    hover_pwm: float = HOVER_PWM
     pwm_max: float = PWM_MAX
     approach_tolerance_m_s: float = 0.02
     z_dot_index: int = 1
@@ -119,6 +124,27 @@ class AltitudeObservation:
         return np.column_stack([x[:, 0], x[:, 1], self.plant.acceleration(x)])
 
 
+ALTITUDE_PID = PIDPreset(
+    # "A reinforcement learning study for quadrotor altitude control" (specialization project
+    # thesis), sect. 4.3.2: one PID on the altitude error, integrator clamped at 0.5, the hover
+    # input as feed-forward, an 8-bit pwm output. Observation column 0 is z_err = z - z_d, so
+    # the set-point of the error is 0. Genes are scaled to pwm per metre (and per m s, m/s).
+    PIDStructure(
+        (PIDChannel(0, setpoint=0.0, windup=0.5),),
+        bias=HOVER_PWM,
+        u_min=0.0,
+        u_max=PWM_MAX,
+        quantum=1.0,
+        scale=(50.0, 50.0, 50.0),
+    ),
+    # loopfit bench pid-tuning (seed 0, 2026-12-14)
+    gains=((114.943415, -1.317802, 43.447511),),
+)
+"""The GA-tuned PID of ``quadrotor-altitude``. Behind the integrating input of the delta tasks
+(:func:`~loopfit.tasks.integrating.with_integrating_input`) the same gains drive the step from
+the held pwm to the PID's pwm, at most the largest increment per cycle."""
+
+
 @register_task("quadrotor-altitude")
 def quadrotor_altitude() -> Task:
     """Hold the hector quadrotor at z_d = 3 m from up to 2 m away (seed 001 sect. 4.3.1, NoTG).
@@ -137,8 +163,7 @@ def quadrotor_altitude() -> Task:
     """
     plant = Quadrotor()
     omega_hover, _ = plant.hover()
-    hover_pwm = 121.0  # seed 001; the model's exact hover level is plant.hover()[1] = 121.11
-    actions = np.clip(hover_pwm + np.array(PWM_OFFSETS), 0.0, PWM_MAX)[:, None]
+    actions = np.clip(HOVER_PWM + np.array(PWM_OFFSETS), 0.0, PWM_MAX)[:, None]
     tests = np.array([[z, 0.0, omega_hover, SET_POINT_M] for z in (-1.0, 0.0, 1.0)])
     return Task(
         name="quadrotor-altitude",
@@ -163,6 +188,7 @@ def quadrotor_altitude() -> Task:
         hint_states=tests[1:2].copy(),
         input_bounds=Box((0.0,), (PWM_MAX,)),
         fixed_test_starts=tests,
+        profile=TaskProfile(pid=ALTITUDE_PID),
     )
 
 
@@ -189,6 +215,7 @@ def _with_reward(task: Task, reward: int, prev_pwm_index: int | None = None) -> 
         name=f"quadrotor-altitude-r{reward}",
         description=f"seed 001 quadrotor altitude with reward R{reward} as a cost",
         cost=AltitudeCost(reward=reward, prev_pwm_index=prev_pwm_index),
+        profile=dataclasses.replace(task.profile, pid=None),  # gains recorded for R1's task
     )
 
 
