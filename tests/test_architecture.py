@@ -37,7 +37,6 @@ PENDING: frozenset[str] = frozenset(
     {
         # the restructuring in progress removes these; the list must end empty
         "loopfit.report.reports",
-        "loopfit.tasks.gym_env",
         "loopfit.cli",
         "loopfit.bench.nfq_tables",
         "loopfit.bench.executors",

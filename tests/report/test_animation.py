@@ -1,4 +1,4 @@
-"""Pictures and animations of the plants (loopfit.report.animation) and the envs' rgb_array."""
+"""Pictures of the plants (loopfit.tasks.picture), their animations and the envs' rgb_array."""
 
 import shutil
 import sys
@@ -11,7 +11,6 @@ from PIL import Image
 from loopfit.control import ConstantController
 from loopfit.loop import run_episodes
 from loopfit.report.animation import (
-    PLANTS_WITH_PICTURE,
     animate_rollout,
     animate_trajectory,
     has_picture,
@@ -47,8 +46,9 @@ def test_every_picture_plant_draws_a_coloured_rgb_frame(name):
     assert small.shape == (120, 200, 3) and _colours(small) >= 5
 
 
-def test_plants_with_picture_are_named():
-    assert set(PLANTS_WITH_PICTURE) == {
+def test_pictures_come_from_the_task_profiles():
+    with_picture = {make_task(name).plant.name for name in PICTURE_TASKS}
+    assert with_picture >= {
         "cartpole",
         "double_cartpole",
         "pendulum",
@@ -56,6 +56,8 @@ def test_plants_with_picture_are_named():
         "mountain_car",
         "quadrotor",
     }
+    for name in ("maglev-regulator", "cstr-temperature", "dcmotor-speed"):
+        assert not has_picture(make_task(name))
 
 
 def test_cartpole_frame_follows_the_cart_and_leans_the_pole_towards_plus_x():
@@ -142,7 +144,7 @@ def test_bad_inputs_raise_clear_errors(tmp_path):
         render_frame(task, np.zeros(3))
     maglev = make_task("maglev-regulator")
     assert not has_picture(maglev)
-    with pytest.raises(ValueError, match=r"plant 'maglev' has no picture; plants with one: cart"):
+    with pytest.raises(ValueError, match=r"plant 'maglev' has no picture \(the task's profile"):
         render_frame(maglev, maglev.test_start_states(1)[0])
     with pytest.raises(ValueError, match="no picture"):
         animate_trajectory(maglev, maglev.test_start_states(2), tmp_path / "m.gif")

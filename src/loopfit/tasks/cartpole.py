@@ -3,18 +3,122 @@
 from __future__ import annotations
 
 import dataclasses
+import math
+from collections.abc import Sequence
 
 import numpy as np
 
 from loopfit.plants.cartpole import CartPole
 from loopfit.tasks.base import Task
+from loopfit.tasks.canvas import (
+    CART,
+    GOAL,
+    INPUT,
+    JOINT,
+    LIMIT,
+    LIMIT_FAINT,
+    POLE,
+    POLE2,
+    TRACK,
+    WHEEL,
+    View,
+)
 from loopfit.tasks.costs import AvoidanceCost, MinimumTimeCost
+from loopfit.tasks.picture import Frame
 from loopfit.tasks.profile import LQRWeights, PIDChannel, PIDPreset, PIDStructure, TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
 
 FORCE_N = 10.0
 _NAMES = ("x", "x_dot", "theta", "theta_dot")
+
+
+# -- picture -------------------------------------------------------------------------------
+def draw_cart_and_poles(
+    f: Frame,
+    x: float,
+    poles: Sequence[tuple[float, float]],
+    *,
+    track: tuple[float | None, float | None],
+    goal: tuple[float | None, float | None],
+    angle_limits: tuple[float | None, float | None],
+) -> None:
+    """A cart at ``x`` [m] carrying poles (full length [m], angle from upright [rad]).
+
+    The track ends of the working set (red stops), the goal band of ``x`` (green), the working
+    set's angle limits of the lowest pole (dashed rays) and the input as an arrow on the cart.
+    """
+    c = f.canvas
+    total = sum(length for length, _ in poles)
+    lo = track[0] if track[0] is not None else -total
+    hi = track[1] if track[1] is not None else total
+    cart_w = min(0.4 * total, 0.5 * (hi - lo))  # Gymnasium's proportions; narrow on a short track
+    cart_h = 0.6 * cart_w
+    wheel_r = 0.22 * cart_h
+    margin = 0.5 * cart_w + 0.35 * total
+    limits = [abs(b) for b in angle_limits if b is not None]
+    hang = len(limits) < 2 or max(limits) > math.pi / 2 + 1e-9  # poles may point downwards
+    rail_y = -(cart_h + 2 * wheel_r)  # world height of the rail, the top hinge at y = 0
+    up = 1.08 * total
+    down = max(1.08 * total, -rail_y + 0.05 * total) if hang else -rail_y + 0.08 * total
+    top, bottom = c.text_band, c.height - 6
+    scale = min(c.width / (hi - lo + 2 * margin), (bottom - top) / (up + down))
+    free = (bottom - top) - (up + down) * scale
+    view = View(scale, (c.width / 2 - scale * (lo + hi) / 2, top + free / 2 + up * scale))
+
+    # track, goal band, track ends
+    rail = view(0.0, rail_y)[1]
+    c.line([(0, rail), (c.width, rail)], TRACK, 3)
+    if goal != (None, None):
+        g0 = view(goal[0] if goal[0] is not None else lo - margin, 0)[0]
+        g1 = view(goal[1] if goal[1] is not None else hi + margin, 0)[0]
+        c.rectangle(g0, rail - 3, g1, rail + 4, GOAL)
+    for end in track:
+        if end is not None:
+            px = view(end, 0)[0]
+            c.line([(px, rail + 4), (px, view(0, rail_y + 0.7 * cart_h)[1])], LIMIT, 3)
+    c.line([(view(0, 0)[0], rail + 3), (view(0, 0)[0], rail + 8)], TRACK, 1)  # x = 0
+
+    # the working set's angle limits of the lowest pole, as rays from the hinge
+    hinge = view(x, 0.0)
+    for b in angle_limits:
+        if b is not None and abs(b) < math.pi / 2 - 1e-9:
+            ray = 1.05 * poles[0][0]
+            c.dashed(hinge, view(x + ray * math.sin(b), ray * math.cos(b)), LIMIT_FAINT, 1.5)
+
+    # cart, wheels, poles
+    c.rectangle(*view(x - cart_w / 2, 0.0), *view(x + cart_w / 2, -cart_h), CART)
+    for side in (-0.3, 0.3):
+        c.circle(view(x + side * cart_w, -cart_h - wheel_r), wheel_r * scale, WHEEL)
+    width = float(np.clip(0.07 * total * scale, 4.0, 12.0))
+    px, py = x, 0.0
+    for k, (length, theta) in enumerate(poles):
+        ex, ey = px + length * math.sin(theta), py + length * math.cos(theta)
+        c.rod(view(px, py), view(ex, ey), POLE if k % 2 == 0 else POLE2, width)
+        c.circle(view(px, py), 0.35 * width, JOINT)
+        px, py = ex, ey
+
+    # the input: an arrow from the cart's side, pointing the way it pushes
+    frac = f.input_fraction()
+    if frac is not None and abs(frac) > 1e-9:
+        sign = math.copysign(1.0, frac)
+        start = view(x + sign * cart_w / 2, -cart_h / 2)
+        end = (start[0] + sign * max(10.0, abs(frac) * cart_w * scale), start[1])
+        c.arrow([start, end], INPUT, 3.0, 8.0)
+
+
+def draw_cartpole(f: Frame) -> None:
+    """The cart on its track, the pole at ``theta`` from upright (positive leans to +x)."""
+    params = f.plant.params
+    draw_cart_and_poles(
+        f,
+        f.value("x"),
+        [(2.0 * params.half_length_m, f.value("theta"))],
+        track=f.working("x"),
+        goal=f.goal("x"),
+        angle_limits=f.working("theta"),
+    )
+
 
 PROFILE = TaskProfile(
     # the linear controller of Riedmiller (2005) "Neural fitted Q iteration" (ECML), then the
@@ -23,6 +127,7 @@ PROFILE = TaskProfile(
     designed=("nfq2005-linear", "lqr"),
     lqr=LQRWeights(np.diag([10.0, 1.0, 10.0, 1.0]), np.array([[0.1]])),
     map_variables=("theta", "theta_dot"),
+    picture=draw_cartpole,
 )
 """Designed controllers and value map of every cart-pole task that observes the state."""
 

@@ -26,7 +26,9 @@ import numpy as np
 
 from loopfit.plants.double_cartpole import DoubleCartPole
 from loopfit.tasks.base import Task
+from loopfit.tasks.cartpole import draw_cart_and_poles
 from loopfit.tasks.costs import AvoidanceCost, MinimumTimeCost, Tanh2Cost
+from loopfit.tasks.picture import Frame
 from loopfit.tasks.profile import LQRWeights, TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
@@ -37,12 +39,31 @@ TRACK_HALF_M = 0.3
 ANGLE_MAX_RAD = 0.25
 _NAMES = ("x", "x_dot", "theta1", "theta1_dot", "theta2", "theta2_dot")
 
+
+# -- picture -------------------------------------------------------------------------------
+def draw_double_cartpole(f: Frame) -> None:
+    """The cart with both poles (absolute angles from upright)."""
+    params = f.plant.params
+    draw_cart_and_poles(
+        f,
+        f.value("x"),
+        [
+            (params.length_pole1_m, f.value("theta1")),
+            (params.length_pole2_m, f.value("theta2")),
+        ],
+        track=f.working("x"),
+        goal=f.goal("x"),
+        angle_limits=f.working("theta1"),
+    )
+
+
 PROFILE = TaskProfile(
     # the LQR weights with which tests/tasks/test_double_cartpole_tasks.py shows that the start
     # sets are solvable with the five voltage levels
     designed=("lqr",),
     lqr=LQRWeights(np.diag([100.0, 10.0, 100.0, 1.0, 100.0, 1.0]), np.array([[1.0]])),
     map_variables=("theta1", "theta1_dot"),
+    picture=draw_double_cartpole,
 )
 """Designed controller and value map of the double cart-pole tasks."""
 

@@ -14,11 +14,10 @@ as float64. Actions are indices into the task's discrete action set (``Discrete(
 ``continuous=True`` plant inputs in ``Task.input_bounds`` (clipped).
 
 Rendering: ``render_mode="rgb_array"`` makes ``render()`` return a picture of the plant, an
-(H, W, 3) uint8 array drawn by :func:`loopfit.report.animation.render_frame`, for the tasks
-whose plant has one (cart-pole, double cart-pole, pole, pendulum, mountain car, quadrotor);
-``metadata["render_fps"]`` is the task's real-time rate 1 / dt. The vector environment's
-``render()`` returns a tuple of one frame per sub-environment (Gymnasium 1.x). The drawing
-module is imported only when rendering is asked for.
+(H, W, 3) uint8 array drawn by :func:`loopfit.tasks.picture.render_frame`, for the tasks
+whose profile has a picture (cart-pole, double cart-pole, pole, pendulum, mountain car,
+quadrotor); ``metadata["render_fps"]`` is the task's real-time rate 1 / dt. The vector
+environment's ``render()`` returns a tuple of one frame per sub-environment (Gymnasium 1.x).
 
 Each task is registered as ``loopfit/<Name>-v0`` with ``<Name>`` the task name in CamelCase
 (``cartpole-regulator`` -> ``loopfit/CartpoleRegulator-v0``), with a vector entry point, so
@@ -37,6 +36,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 
 from loopfit.tasks.base import Task
+from loopfit.tasks.picture import has_picture, render_frame
 from loopfit.tasks.registry import make_task, task_names
 
 ENV_NAMESPACE = "loopfit"
@@ -84,19 +84,14 @@ def _check_render_mode(task: Task, render_mode: str | None) -> None:
         raise ValueError(
             f"render_mode {render_mode!r} is not supported; valid: {list(RENDER_MODES)}"
         )
-    from loopfit.report.animation import PLANTS_WITH_PICTURE, has_picture
-
     if not has_picture(task):
         raise ValueError(
             f"render_mode {render_mode!r} is not supported for task {task.name!r}: its plant "
-            f"{task.plant.name!r} has no picture (plants with one: "
-            f"{', '.join(PLANTS_WITH_PICTURE)}); valid: none"
+            f"{task.plant.name!r} has no picture (the task's profile sets none); valid: none"
         )
 
 
 def _frame(task: Task, batch: _Batch, row: int) -> np.ndarray:
-    from loopfit.report.animation import render_frame
-
     u = batch.u[row]
     return render_frame(
         task,

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from loopfit.plants.pendulum import Pendulum, angle_normalize
 from loopfit.tasks.base import Task
+from loopfit.tasks.canvas import GOAL_LINE, INPUT, JOINT, POLE, View
+from loopfit.tasks.picture import Frame
+from loopfit.tasks.profile import TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
 
@@ -65,6 +69,33 @@ def observe_cos_sin(x: np.ndarray) -> np.ndarray:
     return np.stack([np.cos(x[:, 0]), np.sin(x[:, 0]), x[:, 1]], axis=1)
 
 
+# -- picture -------------------------------------------------------------------------------
+def draw_pendulum(f: Frame) -> None:
+    """The rod at ``theta`` from upright (counter-clockwise positive), the upright target
+    dashed and the torque as an arc."""
+    c = f.canvas
+    length = f.plant.params.length_m
+    theta = f.value("theta")
+    top, bottom = c.text_band, c.height - 6
+    scale = min(c.width, bottom - top) / (2 * 1.12 * length)
+    view = View(scale, (c.width / 2, (top + bottom) / 2))
+    pivot = view(0, 0)
+    c.dashed(pivot, view(0, 1.06 * length), GOAL_LINE, 1.5)  # the target: upright
+    frac = f.input_fraction()
+    if frac is not None and abs(frac) > 1e-9:
+        r = 0.3 * length
+        phis = np.pi / 2 + np.linspace(0.0, frac * np.radians(240.0), 40)  # ccw positive
+        points = [view(r * math.cos(p), r * math.sin(p)) for p in phis]
+        c.arrow(points, INPUT, 3.0, 9.0)
+    width = float(np.clip(0.08 * length * scale, 4.0, 14.0))
+    tip = view(-length * math.sin(theta), length * math.cos(theta))
+    c.rod(pivot, tip, POLE, width)
+    c.circle(pivot, 0.35 * width, JOINT)
+
+
+PROFILE = TaskProfile(picture=draw_pendulum)
+
+
 def _swingup(name: str, description: str, scale: float) -> Task:
     starts = Box.from_bounds(_NAMES, {"theta": np.pi, "theta_dot": 1.0})
     return Task(
@@ -83,6 +114,7 @@ def _swingup(name: str, description: str, scale: float) -> Task:
         gamma=GAMMA,
         observe=observe_cos_sin,
         input_bounds=Box((-MAX_TORQUE_N_M,), (MAX_TORQUE_N_M,)),
+        profile=PROFILE,
     )
 
 

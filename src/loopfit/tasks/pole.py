@@ -6,8 +6,11 @@ import numpy as np
 
 from loopfit.plants.pole import Pole
 from loopfit.tasks.base import Task
+from loopfit.tasks.cartpole import draw_cart_and_poles
 from loopfit.tasks.costs import AvoidanceCost
 from loopfit.tasks.noise import UniformNoise
+from loopfit.tasks.picture import Frame
+from loopfit.tasks.profile import TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
 
@@ -22,6 +25,24 @@ _NAMES = ("theta", "theta_dot")
 
 def _box(**bounds: tuple[float, float] | float) -> Box:
     return Box.from_bounds(_NAMES, bounds)
+
+
+# -- picture -------------------------------------------------------------------------------
+def draw_pole(f: Frame) -> None:
+    """The pole on a cart fixed at the centre (the plant has no cart position); positive
+    ``theta`` leans the way a positive force pushes."""
+    # LP03's length_m is hinge to centre of mass: the rod is twice as long
+    draw_cart_and_poles(
+        f,
+        0.0,
+        [(2.0 * f.plant.params.length_m, f.value("theta"))],
+        track=(None, None),
+        goal=(None, None),
+        angle_limits=f.working("theta"),
+    )
+
+
+PROFILE = TaskProfile(picture=draw_pole)
 
 
 @register_task("pole-balance")
@@ -57,4 +78,5 @@ def pole_balance() -> Task:
         gamma=0.95,
         input_bounds=Box((-FORCE_N,), (FORCE_N,)),
         input_noise=UniformNoise(NOISE_N),
+        profile=PROFILE,
     )

@@ -3,15 +3,31 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from loopfit.plants.quadrotor import PWM_MAX, Quadrotor
 from loopfit.tasks.base import Task
+from loopfit.tasks.canvas import (
+    CART,
+    GOAL,
+    GOAL_LINE,
+    GROUND,
+    GROUND_LINE,
+    INPUT,
+    JOINT,
+    LIMIT,
+    MUTED,
+    ROTOR,
+    TEXT,
+    View,
+)
 from loopfit.tasks.costs import AbsoluteInputCost, QuadraticCost, SumCost, Tanh2Cost
 from loopfit.tasks.integrating import with_integrating_input
 from loopfit.tasks.markov import with_history
+from loopfit.tasks.picture import Frame
 from loopfit.tasks.profile import PIDChannel, PIDPreset, PIDStructure, TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
@@ -124,6 +140,68 @@ class AltitudeObservation:
         return np.column_stack([x[:, 0], x[:, 1], self.plant.acceleration(x)])
 
 
+# -- picture -------------------------------------------------------------------------------
+def draw_quadrotor(f: Frame) -> None:
+    """The altitude z = z_err + z_d over the ground with an altitude scale, the set-point line
+    and goal band, the working set's altitude limits and a pwm gauge; the airframe enlarged."""
+    c = f.canvas
+    z_d = f.value("z_d")
+    z = f.value("z_err") + z_d
+    w_lo, w_hi = f.working("z_err")
+    g_lo, g_hi = f.goal("z_err")
+    z_top = z_d + (w_hi if w_hi is not None else 2.0) + 0.6
+    z_bot = min(0.0, z_d + (w_lo if w_lo is not None else -2.0)) - 0.3
+    top, bottom = c.text_band, c.height - 4
+    scale = (bottom - top) / (z_top - z_bot)
+    axis_x = 34.0
+    view = View(scale, ((axis_x + c.width) / 2, bottom + z_bot * scale))
+
+    ground = view(0, 0)[1]
+    c.rectangle(0, ground, c.width, c.height + 2, GROUND)
+    c.line([(0, ground), (c.width, ground)], GROUND_LINE, 2)
+    left, right = axis_x + 6, c.width - 30
+    if g_lo is not None or g_hi is not None:
+        b0 = view(0, z_d + (g_lo if g_lo is not None else -0.05))[1]
+        b1 = view(0, z_d + (g_hi if g_hi is not None else 0.05))[1]
+        c.rectangle(left, min(b0, b1 - 2), right, max(b1, b0 + 2), GOAL)
+    c.dashed((left, view(0, z_d)[1]), (right, view(0, z_d)[1]), GOAL_LINE, 1.5)
+    label_y = min(view(0, z_d)[1], view(0, z_d + (g_hi if g_hi is not None else 0.0))[1]) - 4
+    c.text(right - 2, label_y, f"z_d = {z_d:g} m", GOAL_LINE, "rb")
+    for b in (w_lo, w_hi):
+        if b is not None:
+            y = view(0, z_d + b)[1]
+            c.dashed((left, y), (right, y), LIMIT, 1.5)
+
+    # altitude scale [m]
+    c.line([(axis_x, view(0, z_bot)[1]), (axis_x, view(0, z_top)[1])], MUTED, 1)
+    step = 1.0 if z_top - z_bot <= 12 else float(10 ** math.floor(math.log10(z_top - z_bot)))
+    for k in range(math.ceil(z_bot / step), math.floor(z_top / step) + 1):
+        y = view(0, k * step)[1]
+        c.line([(axis_x - 4, y), (axis_x, y)], MUTED, 1)
+        c.text(axis_x - 6, y, f"{k * step:g} m", MUTED, "rm")
+
+    # the airframe, enlarged: arms, body, rotor discs
+    cx, cy = view(0, z)
+    arm = float(np.clip(3.0 * f.plant.params.arm_length_m * scale, 30.0, 0.18 * c.width))
+    c.line([(cx - arm, cy), (cx + arm, cy)], JOINT, 4)
+    for side in (-1.0, 1.0):
+        mast = (cx + side * arm, cy - 0.16 * arm)
+        c.line([(cx + side * arm, cy), mast], JOINT, 3)
+        c.ellipse(mast, 0.42 * arm, 0.07 * arm, ROTOR, JOINT)
+    c.rectangle(cx - 0.28 * arm, cy - 0.12 * arm, cx + 0.28 * arm, cy + 0.16 * arm, CART)
+    c.text(cx + arm + 0.45 * arm, cy, f"z = {z:.2f} m", TEXT, "lm")
+
+    # the pwm as a gauge at the right edge
+    bounds = f.task.input_bounds
+    assert bounds is not None
+    g_top, g_bot = top + 4, bottom - 8
+    gx0, gx1 = c.width - 20, c.width - 10
+    c.rectangle(gx0, g_top, gx1, g_bot, None, MUTED)
+    if f.u is not None and bounds.high[0] > bounds.low[0]:
+        frac = float(np.clip((f.u - bounds.low[0]) / (bounds.high[0] - bounds.low[0]), 0, 1))
+        c.rectangle(gx0, g_bot - frac * (g_bot - g_top), gx1, g_bot, INPUT)
+
+
 ALTITUDE_PID = PIDPreset(
     # "A reinforcement learning study for quadrotor altitude control" (specialization project
     # thesis), sect. 4.3.2: one PID on the altitude error, integrator clamped at 0.5, the hover
@@ -188,7 +266,7 @@ def quadrotor_altitude() -> Task:
         hint_states=tests[1:2].copy(),
         input_bounds=Box((0.0,), (PWM_MAX,)),
         fixed_test_starts=tests,
-        profile=TaskProfile(pid=ALTITUDE_PID),
+        profile=TaskProfile(pid=ALTITUDE_PID, picture=draw_quadrotor),
     )
 
 
