@@ -1,27 +1,84 @@
-"""The batch learners by name, each with its settings dataclass, imported on first use."""
+"""The batch learners by name, each with its settings dataclass, found in ``loopfit.learn``.
+
+A learner registers itself by being defined: every module of ``loopfit.learn`` is imported on
+first use, and every concrete :class:`~loopfit.learn.base.BatchLearner` subclass that sets its
+own ``name`` and is built as ``cls(task, config, seed)`` (``config`` annotated with its settings
+dataclass, e.g. ``config: NFQConfig | None = None``) is a learner under that name. Adding a
+learner is adding its module; this one needs no edit.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import importlib
+import inspect
+import pkgutil
 import typing
+from collections.abc import Iterator, Mapping
+from pathlib import Path
 from typing import Any
 
 from loopfit.learn.base import BatchLearner
 from loopfit.tasks.base import Task
 
-#: learner name -> (module, learner class, settings class)
-LEARNERS: dict[str, tuple[str, str, str]] = {
-    "nfq": ("loopfit.learn.nfq", "NFQ", "NFQConfig"),
-    "nfqca": ("loopfit.learn.nfqca", "NFQCA", "NFQCAConfig"),
-    "nfvi": ("loopfit.learn.value_iteration", "NFVI", "NFVIConfig"),
-    "nfpi": ("loopfit.learn.policy_iteration", "NFPI", "NFPIConfig"),
-    "qlearning": ("loopfit.learn.tabular", "QLearning", "TabularConfig"),
-    "sarsa": ("loopfit.learn.tabular", "SARSA", "TabularConfig"),
-    "reinforce": ("loopfit.learn.reinforce", "REINFORCE", "REINFORCEConfig"),
-    "rbfq": ("loopfit.learn.rbf_q", "RBFQLearning", "RBFQConfig"),
-    "ddpg": ("loopfit.learn.ddpg", "DDPG", "DDPGConfig"),
-}
+_CONSTRUCTOR = ["task", "config", "seed"]
+"""The parameters :func:`make_learner` builds a learner with."""
+
+
+def _subclasses(cls: type) -> Iterator[type]:
+    for sub in cls.__subclasses__():
+        yield sub
+        yield from _subclasses(sub)
+
+
+def _config_class(cls: type[BatchLearner]) -> type | None:
+    """The settings dataclass of a learner built as ``cls(task, config, seed)``, else None."""
+    if list(inspect.signature(cls.__init__).parameters)[1:] != _CONSTRUCTOR:
+        return None  # built otherwise (FittedQEvaluation takes the policy it evaluates)
+    hint = typing.get_type_hints(cls.__init__).get("config")
+    options = typing.get_args(hint) or (hint,)
+    found = [c for c in options if isinstance(c, type) and dataclasses.is_dataclass(c)]
+    return found[0] if len(found) == 1 else None
+
+
+def _discover() -> dict[str, tuple[str, str, str]]:
+    package = __name__.rpartition(".")[0]
+    for module in pkgutil.iter_modules([str(Path(__file__).parent)]):
+        importlib.import_module(f"{package}.{module.name}")
+    found: dict[str, tuple[str, str, str]] = {}
+    for cls in _subclasses(BatchLearner):
+        config = _config_class(cls)
+        if "name" not in vars(cls) or inspect.isabstract(cls) or config is None:
+            continue
+        if cls.name in found:
+            raise ValueError(f"two learners are named {cls.name!r}: {found[cls.name]} and {cls}")
+        found[cls.name] = (cls.__module__, cls.__qualname__, config.__name__)
+    return dict(sorted(found.items()))
+
+
+class _Learners(Mapping[str, tuple[str, str, str]]):
+    """learner name -> (module, learner class, settings class), discovered on first use."""
+
+    def __init__(self) -> None:
+        self._found: dict[str, tuple[str, str, str]] | None = None
+
+    def _entries(self) -> dict[str, tuple[str, str, str]]:
+        if self._found is None:
+            self._found = _discover()
+        return self._found
+
+    def __getitem__(self, name: str) -> tuple[str, str, str]:
+        return self._entries()[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._entries())
+
+    def __len__(self) -> int:
+        return len(self._entries())
+
+
+LEARNERS: Mapping[str, tuple[str, str, str]] = _Learners()
+"""learner name -> (module, learner class, settings class), sorted by name."""
 
 
 def _entry(name: str) -> tuple[Any, Any]:

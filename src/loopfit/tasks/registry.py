@@ -1,8 +1,16 @@
-"""Named task registry: ``make_task("cartpole-regulator")`` builds a fresh task by name."""
+"""Named task registry: ``make_task("cartpole-regulator")`` builds a fresh task by name.
+
+A task family registers its factories with :func:`register_task` in its module under
+``loopfit.tasks``; :func:`discover_tasks` (run when ``loopfit.tasks`` is imported) imports every
+module of the package, so a new family needs no edit elsewhere.
+"""
 
 from __future__ import annotations
 
+import importlib
+import pkgutil
 from collections.abc import Callable
+from pathlib import Path
 
 from loopfit.tasks.base import Task
 
@@ -32,3 +40,10 @@ def make_task(name: str) -> Task:
     except KeyError:
         raise KeyError(f"unknown task {name!r}; valid: {', '.join(task_names())}") from None
     return factory()
+
+
+def discover_tasks() -> None:
+    """Import every module of ``loopfit.tasks``, so that each family's factories register."""
+    package = __name__.rpartition(".")[0]
+    for module in pkgutil.iter_modules([str(Path(__file__).parent)]):
+        importlib.import_module(f"{package}.{module.name}")
