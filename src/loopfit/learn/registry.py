@@ -47,8 +47,10 @@ def _discover() -> dict[str, tuple[str, str, str]]:
         importlib.import_module(f"{package}.{module.name}")
     found: dict[str, tuple[str, str, str]] = {}
     for cls in _subclasses(BatchLearner):
+        if not cls.__module__.startswith(f"{package}.") or "name" not in vars(cls):
+            continue
         config = _config_class(cls)
-        if "name" not in vars(cls) or inspect.isabstract(cls) or config is None:
+        if inspect.isabstract(cls) or config is None:
             continue
         if cls.name in found:
             raise ValueError(f"two learners are named {cls.name!r}: {found[cls.name]} and {cls}")
