@@ -13,6 +13,8 @@ from loopfit.tasks.costs import (
 from loopfit.tasks.from_gym import GymPlant, RewardCost, task_from_gym, taxi_env_id
 from loopfit.tasks.gym_env import TaskEnv, TaskVectorEnv, env_id, register_envs
 from loopfit.tasks.noise import GaussianNoise, UniformNoise
+from loopfit.tasks.picture import has_picture, render_frame
+from loopfit.tasks.profile import LQRWeights, PIDPreset, PIDStructure, TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import discover_tasks, make_task, register_task, task_names
 
@@ -26,19 +28,25 @@ __all__ = [
     "Cost",
     "GaussianNoise",
     "GymPlant",
+    "LQRWeights",
     "MinimumTimeCost",
+    "PIDPreset",
+    "PIDStructure",
     "QuadraticCost",
     "RewardCost",
     "SumCost",
     "Tanh2Cost",
     "Task",
     "TaskEnv",
+    "TaskProfile",
     "TaskVectorEnv",
     "UniformNoise",
     "env_id",
+    "has_picture",
     "make_task",
     "register_envs",
     "register_task",
+    "render_frame",
     "task_from_gym",
     "task_names",
     "taxi_env_id",
