@@ -33,19 +33,6 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 LEVEL = {name: level for level, names in enumerate(LAYERS) for name in names}
 EXCLUDED = ("loopfit.peers.workers",)
 
-PENDING: frozenset[str] = frozenset(
-    {
-        # the restructuring in progress removes these; the list must end empty
-        "loopfit.tasks.gym_env",
-    }
-)
-"""Modules whose upward or nested imports are not yet removed."""
-PENDING_CYCLES: list[list[str]] = []
-
-
-def _pending(found: list[str]) -> list[str]:
-    return [f for f in found if f.split(":")[0] not in PENDING]
-
 
 def _module_name(path: Path) -> str:
     parts = list(path.relative_to(SOURCE).with_suffix("").parts)
@@ -195,15 +182,15 @@ def test_every_top_level_module_has_a_layer() -> None:
 
 
 def test_no_import_points_upwards() -> None:
-    assert _pending(upward_imports(import_graph())) == []
+    assert upward_imports(import_graph()) == []
 
 
 def test_imports_at_module_level() -> None:
-    assert _pending(nested_imports(import_graph())) == []
+    assert nested_imports(import_graph()) == []
 
 
 def test_no_import_cycles() -> None:
-    assert [c for c in cycles(import_graph()) if c not in PENDING_CYCLES] == []
+    assert cycles(import_graph()) == []
 
 
 def test_the_checks_see_a_violation() -> None:

@@ -1,8 +1,16 @@
 """Controllers side by side on one task: same test starts, same seed, same statistics.
 
-Controllers are named by a spec string (:mod:`loopfit.experiment.controllers`: ``lqr``,
-``linear``, ``analytic``, ``pid``, ``pid:FILE.json``, ``run:DIR[:best|latest]``), so learned and
-designed ones take part alike; :func:`resolve_controller` builds the controller of a spec.
+Controllers are named by a spec string (:mod:`loopfit.experiment.controllers`), so learned and
+designed ones take part alike:
+
+* ``lqr``: the task's LQR (its profile's weights, or the maglev's scheduled LQR), saturated;
+* ``linear``: the NFQ 2005 linear cart-pole controller (tasks whose profile lists it);
+* ``analytic``: the task's analytical nonlinear controller (the CSTR's);
+* ``pid``: the task's recorded PID preset (``loopfit.control.presets``), ``pid:FILE.json`` a
+  PID saved by :func:`loopfit.control.presets.save_pid`;
+* ``run:DIR`` (or ``run:DIR:latest``): the greedy policy of a ``loopfit learn`` run directory.
+
+:func:`resolve_controller` builds the controller of a spec.
 
 Continuous controllers apply their (saturated) input as is; ``discrete=True`` maps them onto
 the task's action set with :class:`~loopfit.control.base.NearestAction` first.
@@ -17,7 +25,7 @@ import numpy as np
 
 from loopfit.control.base import Controller, on_action_set
 from loopfit.control.baselines import baseline_controllers, lqr_baseline
-from loopfit.control.linear import nfq2005_cartpole_controller
+from loopfit.control.designed import designed_controller
 from loopfit.control.presets import load_pid, pid_preset
 from loopfit.experiment.config import LearnConfig
 from loopfit.experiment.controllers import SPECS_HELP, ControllerSpec
@@ -32,17 +40,14 @@ def resolve_controller(task: Task, spec: str | ControllerSpec) -> tuple[str, Con
     doc); ``random`` and ``uniform`` are for collection alone
     (:func:`loopfit.experiment.collect.collection_controller`)."""
     parsed = ControllerSpec.parse(spec) if isinstance(spec, str) else spec
-    u_max = task.actions.max(axis=0)
     kind, arg = parsed.kind, parsed.path
     if kind == "lqr" and not arg:
         lqr = lqr_baseline(task)
         if lqr is None:
-            raise ValueError(f"no LQR setup for plant {task.plant.name!r} of task {task.name!r}")
+            raise ValueError(f"task {task.name!r} has no LQR in its profile")
         return lqr
     if kind == "linear" and not arg:
-        if task.plant.name != "cartpole":
-            raise ValueError("the NFQ 2005 linear controller exists for the cart-pole only")
-        return "linear (NFQ 2005)", nfq2005_cartpole_controller(float(u_max[0]))
+        return designed_controller(task, "nfq2005-linear")
     if kind == "analytic" and not arg:
         analytic = baseline_controllers(task).get("analytical nonlinear")
         if analytic is None:
