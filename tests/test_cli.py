@@ -51,7 +51,8 @@ def test_learn_without_report_writes_the_two_plots(tmp_path):
 
 def test_unknown_benchmark_is_a_clear_error():
     result = runner.invoke(app, ["bench", "no-such-benchmark"])
-    assert result.exit_code == 2 and "bench/no_such_benchmark.py" in result.output
+    assert result.exit_code == 2
+    assert "no benchmark protocol 'no-such-benchmark'" in result.output
 
 
 def test_learn_with_another_learner_and_its_settings(tmp_path):
