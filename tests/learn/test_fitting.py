@@ -134,3 +134,8 @@ def test_adam_shuffles_by_the_run_seed_unless_its_own_seed_is_set():
     assert not np.array_equal(fitted(1), fitted(2))
     own = NFQConfig(optimiser="adam", adam=AdamConfig(epochs=2, batch_size=8, seed=7))
     np.testing.assert_array_equal(fitted(1, own), fitted(2, own))  # a set seed is kept
+    # an NFQ built directly (as Fitted Q Evaluation builds its own) derives it from its seed too
+    from loopfit.learn import NFQ
+
+    direct = NFQ(task, settings, seed=4).fitter.generator.initial_seed()
+    assert direct == make_learner("nfq", task, settings, seed=4).fitter.generator.initial_seed()

@@ -185,9 +185,11 @@ def adam_seed(run_seed: int) -> int:
 class AdamFitter:
     """Fits an :class:`MLP` with minibatch Adam; the same interface as :class:`RpropFitter`."""
 
-    def __init__(self, config: AdamConfig | None = None) -> None:
+    def __init__(self, config: AdamConfig | None = None, run_seed: int = 0) -> None:
+        """``config.seed`` seeds the shuffling; where it is ``None``, :func:`adam_seed` of
+        ``run_seed`` (the seed of the run or learner the fitter belongs to) does."""
         self.config = config or AdamConfig()
-        seed = adam_seed(0) if self.config.seed is None else self.config.seed
+        seed = adam_seed(run_seed) if self.config.seed is None else self.config.seed
         self.generator = torch.Generator().manual_seed(seed)
 
     def fit(self, net: MLP, inputs: np.ndarray, targets: np.ndarray) -> FitResult:

@@ -201,7 +201,7 @@ class NFQ(BatchLearner):
         self.fitter = (
             RpropFitter(self.config.rprop)
             if self.config.optimiser == "rprop"
-            else AdamFitter(self.config.adam)
+            else AdamFitter(self.config.adam, run_seed=seed)
         )
         self.iterations = 0
         #: the last iteration's network(s) (double-Q)
