@@ -44,13 +44,6 @@ def test_update_rewrites_or_only_checks(tmp_path):
     assert not update(doc, tmp_path, check=True)
 
 
-def test_a_marker_of_the_results_folder_reads_its_compact_file(tmp_path):
-    """``<set>/results.json`` (the marker form before the compact files) reads ``<set>.json``
-    once the folder is gone from git."""
-    doc = _doc(tmp_path, marker="r/results.json")
-    assert "| loopfit, final policy | 3/4 (75%) |" in regenerate(doc.read_text(), tmp_path)
-
-
 def test_missing_or_anonymous_results_are_clear_errors(tmp_path):
     with pytest.raises(FileNotFoundError, match="no stored results"):
         results_table(tmp_path / "none.json")

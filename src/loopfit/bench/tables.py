@@ -25,7 +25,6 @@ from pathlib import Path
 from types import ModuleType
 
 from loopfit.bench.protocols import protocol
-from loopfit.bench.store import RESULTS_FILE
 
 BLOCK = re.compile(r"(<!-- table: (?P<path>\S+) -->\n)(?P<body>.*?)(<!-- /table -->)", re.S)
 
@@ -47,25 +46,13 @@ def renderer(name: str, function: str = "render") -> Callable | None:
 
 def read_results(results: str | Path) -> dict:
     """A stored results file (compact or a run's results.json) that names its benchmark."""
-    results = resolve(results)
+    results = Path(results)
     if not results.exists():
         raise FileNotFoundError(f"no stored results at {results}")
     data = json.loads(results.read_text())
     if not isinstance(data, dict) or not data.get("benchmark"):
         raise ValueError(f"{results} names no benchmark (no 'benchmark' key)")
     return data
-
-
-def resolve(results: str | Path) -> Path:
-    """``results``, or the compact file that replaced it: a ``<set>/results.json`` of the
-    results folder (the marker form before the compact files) that is no longer in git reads
-    ``<set>.json`` beside the folder."""
-    results = Path(results)
-    if not results.exists() and results.name == RESULTS_FILE:
-        compact = results.parent.with_suffix(".json")
-        if compact.exists():
-            return compact
-    return results
 
 
 def table_of(data: dict) -> str:
