@@ -193,7 +193,7 @@ def _run_on_ray(
 def random_episodes(task: Task, seed: int, episodes: int, of: int) -> Transitions:
     """``episodes`` episodes of uniformly random actions from the first of ``of`` seeded starts.
 
-    The offline benchmarks' training data (NFQ 2005 Table 1, seed 002's DC motor): one
+    The offline benchmarks' training data (NFQ 2005 Table 1, Riedmiller et al. 2009's DC motor): one
     Generator seeded by ``seed`` draws ``of`` training starts, so the starts of a smaller
     budget are the first ones of a larger budget's; the episodes run batched to the task's
     training length.

@@ -18,8 +18,9 @@ from types import ModuleType
 SCRIPTS = "loopfit.bench.scripts"
 """The package of the protocols' script modules."""
 
-THESIS = "A reinforcement learning study for quadrotor altitude control (thesis)"
-"""The quadrotor thesis whose chapters 3 and 4 several protocols reproduce."""
+THESIS = "the quadrotor altitude thesis"
+"""A reinforcement learning study for quadrotor altitude control (specialization project
+thesis, docs/references.md): several protocols reproduce its chapters 3 and 4."""
 
 
 @dataclass(frozen=True)
@@ -78,12 +79,12 @@ PROTOCOLS: tuple[Protocol, ...] = (
     ),
     Protocol(
         "nfq-cstr",
-        "CLS^2 course material: control of a chemical reactor",
+        "Riedmiller, Neural RL for Control (lecture slides): control of a chemical reactor",
         "CSTR temperature, NFQ against the analytical nonlinear and the linear controller",
     ),
     Protocol(
         "nfqca-maglev",
-        "CLS^2 course material: magnetic levitation with NFQCA",
+        "Riedmiller, Neural RL for Control (lecture slides): magnetic levitation with NFQCA",
         "maglev regulator with NFQCA, episodes to a good controller, beside a scheduled LQR",
     ),
     Protocol(
@@ -99,7 +100,7 @@ PROTOCOLS: tuple[Protocol, ...] = (
     ),
     Protocol(
         "nfq-double-cartpole",
-        "CLS^2 course material: double cart-pole with NFQ and NFQCA",
+        "Riedmiller, Neural RL for Control (lecture slides): double cart-pole, NFQ and NFQCA",
         "double cart-pole balancing, episodes until it balances",
     ),
     Protocol(
@@ -109,7 +110,7 @@ PROTOCOLS: tuple[Protocol, ...] = (
     ),
     Protocol(
         "online-cartpole-study",
-        "a cart-pole study of SARSA, Q-learning and NFQ (CLS^2 course material)",
+        "Ali, cart-pole dissertation: SARSA, Q-learning and RBF Q-learning",
         "SARSA, Q-learning and RBF Q-learning beside NFQ, episodes until 200 steps balance",
         trials_option="--seeds",
     ),

@@ -65,7 +65,7 @@ def summary(minima: list[int | None], horizon: int) -> str:
 
 PAPER_BEST_POLICY_COST = 28.7
 """NFQ 2005 Table 2: the best policy's cost, mean cycles to the goal over its 1000 test starts,
-averaged over 20 trials (SPECS.md sect. 3.1)."""
+averaged over 20 trials."""
 
 
 def table(results: dict) -> str:

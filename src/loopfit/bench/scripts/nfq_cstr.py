@@ -1,4 +1,4 @@
-"""Seed 000's chemical reactor: iterative NFQ against the analytical and a linear controller.
+"""The lecture slides' chemical reactor: iterative NFQ against the analytical and a linear one.
 
 Run with ``loopfit bench nfq-cstr [--trials 5] [--episodes 100] [--workers 2]`` (then
 ``--report-only``); the recorded setting is ``bench/configs/nfq-cstr.yaml``. Protocol: the
@@ -8,18 +8,18 @@ NFQ after every episode, every policy tested on the 200 test starts x 500 cycles
 when no start runs away and every one ends in the temperature band; cost = mean cycles outside
 the band. The designed controllers on the same test set: the analytical nonlinear controller
 (:class:`~loopfit.control.analytic.CstrLinearisingController`) and the LQR on the one-cycle map
-at the steady state (seed 000's "linear, analytically derived" controller).
+at the steady state (the slides' "linear, analytically derived" controller).
 
-Seed 000 gives no table, only that its online neural RL controller took about 50,000 episodes
-(SPECS.md sect. 3.3: "often 1e5 to 1e6 episodes required" before batch RL).
+Riedmiller, Neural RL for Control (lecture slides) gives no table, only that its online neural RL
+controller took about 50,000 episodes ("often 1e5 to 1e6 episodes required" before batch RL).
 """
 
 from __future__ import annotations
 
 from loopfit.bench import nfq_tables
 
-PAPER = {  # seed 000, "Control of a chemical reaction by heating/cooling" (SPECS.md 3.3)
-    "source": "seed 000 (online neural RL)",
+PAPER = {  # the lecture slides, "Control of a chemical reaction by heating/cooling"
+    "source": "Riedmiller, Neural RL for Control (lecture slides), online neural RL",
     "first": {"episodes": "about 50,000"},
 }
 

@@ -1,15 +1,14 @@
-"""Seed 002 case study II: DC motor speed control learned offline from random episodes.
+"""Riedmiller et al. 2009, case study II: DC motor speed control learned offline from random data.
 
 Run with ``loopfit bench nfq-dcmotor-offline [--trials 5] [--workers 2]``.
 
-Protocol (seed 002 sect. 5.4): 50 episodes of 150 cycles (5 s each, 250 s of interaction in
-all) with uniformly random delta-U actions on ``dcmotor-speed`` (a new set-point and load per
-episode, measurement noise), then 30 NFQ iterations purely offline; the policy after 30 (and
-60) iterations is tested. Deviations from the seed, found in a pilot: gamma 0.98 and weights
-re-initialised every iteration (``GAMMA``, ``NFQ_OPTIONS``). The same again from 25
-episodes (half the data). The baseline is the GA-tuned PI of ``loopfit bench pid-tuning``
-(``PID_GAINS["dcmotor-speed"]``), whose continuous voltage steps are clipped to the action
-set's +-0.3 V per cycle.
+Protocol (Riedmiller et al. 2009, sect. 5.4): 50 episodes of 150 cycles (5 s each, 250 s of
+interaction in all) with uniformly random delta-U actions on ``dcmotor-speed`` (a new set-point and
+load per episode, measurement noise), then 30 NFQ iterations purely offline; the policy after 30
+(and 60) iterations is tested. Deviations from the paper: gamma 0.98 and weights re-initialised
+every iteration (``GAMMA``, ``NFQ_OPTIONS``). The same again from 25 episodes (half the data). The
+baseline is the GA-tuned PI of ``loopfit bench pid-tuning`` (``PID_GAINS["dcmotor-speed"]``), whose
+continuous voltage steps are clipped to the action set's +-0.3 V per cycle.
 
 ``--cost tanh2`` relearns from the same data with the tanh^2 cost on the speed error
 (:data:`TANH2_COST`) and ``--hindsight N`` adds N hindsight set-point copies of every episode;
@@ -21,12 +20,12 @@ transitions and the test starts, and the cheapest estimate is the trial's choice
 "iteration chosen by FQE"; beside it the row of the iteration that was best on the tests, which
 no offline rule can know).
 
-Figures per controller, on two test sets: ``dcmotor-speed`` (``--test-starts`` of its test
-starts, at rest, set-points in [-1, 1] rad/s, loads in [-0.02, 0.02] N m, 300 cycles) and
-``dcmotor-speed-tracking`` (the set-point steps every 100 cycles, seed 002 fig. 11): the mean
-absolute speed error over all cycles (rad/s), over the last 50 cycles of every set-point
-(steady state), and the mean number of cycles outside the 0.02 rad/s tolerance (the task's
-cost / 0.01).
+Figures per controller, on two test sets: ``dcmotor-speed`` (``--test-starts`` of its test starts,
+at rest, set-points in [-1, 1] rad/s, loads in [-0.02, 0.02] N m, 300 cycles) and
+``dcmotor-speed-tracking`` (the set-point steps every 100 cycles, Riedmiller et al. 2009, fig. 11):
+the mean absolute speed error over all cycles (rad/s), over the last 50 cycles of every set-point
+(steady state), and the mean number of cycles outside the 0.02 rad/s tolerance (the task's cost /
+0.01).
 """
 
 from __future__ import annotations
@@ -51,18 +50,16 @@ from loopfit.tasks.costs import Tanh2Cost
 
 BUDGETS = (50, 25)
 GAMMA = 0.98
-"""Discount of the recorded run (the task's own is seed 002's 1.0): with gamma 1 the Q values
-of this NoTG task drift and NFQ never moved the speed in 60 iterations (pilot, seed 0)."""
+"""Discount of the recorded run (the task's own is Riedmiller et al. 2009's 1.0; with gamma 1
+the Q values of this NoTG task drift, docs/notebook.md)."""
 NFQ_OPTIONS: dict = {"reinitialise": True, "hint_to_goal_repeat": 10}
-"""Fresh weights every iteration (kept weights: MAE 0.33-0.37 rad/s after 45-60 iterations,
-re-initialised: 0.07) and hint-to-goal x10 at the task's 63 equilibrium hint states (x100
-would outnumber the 7500 data patterns six to one)."""
+"""Fresh weights every iteration and hint-to-goal x10 at the task's 63 equilibrium hint
+states (x100 would outnumber the 7500 data patterns six to one)."""
 TANH2_COST = Tanh2Cost(index=2, mu=0.05, scale=0.01)
-"""``--cost tanh2``: seed 000's smooth cost on the speed error E (state index 2), 95 % of
-C = 0.01 at abs(E) = mu = 0.05 rad/s, zero only on the set-point: unlike seed 002's flat 0 /
-0.01 it rewards accuracy inside the 0.02 rad/s tolerance (pilot, seed 0: steady-state error
-0.005 rad/s after 60 iterations, against 0.028 with the flat cost). ``--tanh2-mu`` sets
-another tolerance parameter."""
+"""``--cost tanh2``: the smooth cost of Riedmiller, Neural RL for Control (lecture slides) on
+the speed error E (state index 2), 95 % of C = 0.01 at abs(E) = mu = 0.05 rad/s, zero only on
+the set-point: unlike Riedmiller et al. 2009's flat 0 / 0.01 it rewards accuracy inside the
+0.02 rad/s tolerance. ``--tanh2-mu`` sets another tolerance parameter."""
 
 
 def tracking_figures(task_name: str, controller, n_starts: int) -> dict:
@@ -250,7 +247,9 @@ def _add_choice_rows(rows: dict, budget: int, chosen_by_fqe: list[dict]) -> None
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description="Seed 002 DC motor, offline NFQ against a PI")
+    parser = argparse.ArgumentParser(
+        description="Riedmiller et al. 2009 DC motor, offline NFQ against a PI"
+    )
     parser.add_argument("--trials", type=int, default=5)
     parser.add_argument("--iterations", default="30,60", help="iterations to test after")
     parser.add_argument("--hidden", default="20,20")
@@ -261,7 +260,7 @@ def main() -> None:
         "--cost",
         choices=("minimum-time", "tanh2"),
         default="minimum-time",
-        help="seed 002's flat cost (default) or the tanh^2 cost on the speed error",
+        help="Riedmiller et al. 2009's flat cost (default) or the tanh^2 cost on the speed error",
     )
     parser.add_argument(
         "--tanh2-mu",

@@ -1,4 +1,4 @@
-"""Seed 000's double cart-pole: NFQ (discrete voltages) or NFQCA, episodes until it balances.
+"""The lecture slides' double cart-pole: NFQ (discrete voltages) or NFQCA, until it balances.
 
 Run with ``loopfit bench nfq-double-cartpole [--trials 5] [--episodes 500] [--workers 2]
 [--config bench/configs/nfqca-double-cartpole.yaml --out bench/store/nfqca-double-cartpole]``
@@ -10,16 +10,17 @@ theta_i in [-0.03, 0.03] rad at rest, learning after every episode, every policy
 start leaves x in [-0.3, 0.3] m, theta_i in [-0.25, 0.25] rad. The designed controller on the
 same test set is the discrete LQR of :data:`loopfit.control.baselines.LQR_SETUPS`.
 
-Seed 000 (SPECS.md sect. 3.3): NFQCA balances forever after 136 episodes (best after 248), the
-best NFQ with discrete actions after 364 episodes (at most 500).
+Riedmiller, Neural RL for Control (lecture slides), "Double cart pole: results": NFQCA balances
+forever after 136 episodes (best after 248), the best NFQ with discrete actions after 364 episodes
+(at most 500).
 """
 
 from __future__ import annotations
 
 from loopfit.bench import nfq_tables
 
-PAPER = {  # seed 000, "Double cart pole: results" (SPECS.md 3.3)
-    "source": "seed 000 (NFQ 364, NFQCA 136)",
+PAPER = {  # Riedmiller, Neural RL for Control (lecture slides), "Double cart pole: results"
+    "source": "Riedmiller, Neural RL for Control (lecture slides)",
     "first": {"episodes": "364 (NFQ) / 136 (NFQCA)"},
     "best": {"episodes": "248 (NFQCA)"},
 }

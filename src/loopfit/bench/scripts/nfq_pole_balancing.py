@@ -2,15 +2,16 @@
 
 Run with ``loopfit bench nfq-pole-balancing [--repetitions 50] [--workers 2]``.
 
-Protocol (SPECS.md sect. 3.1, seed 000 "Pole (avoidance) - NFQ"): training data are episodes
-of uniformly random actions from near upright (``pole-balance`` training starts), each running
-until the pole falls (about 6 cycles); NFQ with a 3-5-5-1 sigmoid network, gamma 0.95, fits
-them offline for ``--iterations`` iterations (the paper does not give the number; 20 here);
-weights re-initialised before every iteration (``NFQ_OPTIONS``); the greedy policy is tested
-on 1000 episodes of at most 3000 cycles and a trial succeeds when
-it balances every one. Repetition r draws its episodes from one Generator seeded by r
-(:func:`loopfit.bench.executors.random_episodes`): a larger budget's start states contain a
-smaller one's (the random actions are drawn anew).
+Protocol (NFQ 2005, Table 1; Riedmiller, Neural RL for Control (lecture slides), "Pole
+(avoidance) - NFQ"): training data are episodes of uniformly random actions from near upright
+(``pole-balance`` training starts), each running until the pole falls (about 6 cycles); NFQ
+with a 3-5-5-1 sigmoid network, gamma 0.95, fits them offline for ``--iterations`` iterations
+(the paper does not give the number; 20 here); weights re-initialised before every iteration
+(``NFQ_OPTIONS``); the greedy policy is tested on 1000 episodes of at most 3000 cycles and a
+trial succeeds when it balances every one.
+Repetition r draws its episodes from one Generator seeded by r
+(:func:`loopfit.bench.executors.random_episodes`): a larger budget's start states contain a smaller
+one's (the random actions are drawn anew).
 
 Two figures per budget: the policy after the last iteration ("final", what a user would take
 without a test set), and whether any of the policies tested at ``--checkpoints`` (default

@@ -1,27 +1,27 @@
-"""Seed 004's cart-pole study: SARSA, Q-learning and RBF Q-learning, with NFQ beside them.
+"""Ali, cart-pole dissertation: SARSA, Q-learning and RBF Q-learning, with NFQ beside them.
 
-Run with ``loopfit bench online-cartpole-study [--seeds 10] [--episodes 1500]
-[--nfq-episodes 100] [--workers 2]`` (then ``--report-only``); ``--quick`` for a smoke test.
-Protocol (seed 004 sect. 3 and appendix I, issue 6): task ``cartpole-balance-200``
-(CartPole-v0's limits and starts, 200-cycle episodes, gamma 0.98); each learner with its
-seed-004 defaults learns for ``--episodes`` episodes (NFQ: ``--nfq-episodes``, iterative greedy
-collection, three iterations per episode from fresh weights) at seeds 0..N-1, one episode per
-round. Per trial:
+Run with ``loopfit bench online-cartpole-study [--seeds 10] [--episodes 1500] [--nfq-episodes 100]
+[--workers 2]`` (then ``--report-only``); ``--quick`` for a smoke test. Protocol (the dissertation,
+sect. 3 and appendix I; issue 6): task ``cartpole-balance-200`` (CartPole-v0's limits and starts,
+200-cycle episodes, gamma 0.98); each learner with the dissertation's defaults learns for
+``--episodes`` episodes (NFQ: ``--nfq-episodes``, iterative greedy collection, three iterations per
+episode from fresh weights) at seeds 0..N-1, one episode per round. Per trial:
 
 * ``first_balanced``: the first training episode that ran all 200 cycles without failure
-  (seed 004: "for 200 time steps the pole is balanced");
+  (the dissertation: "for 200 time steps the pole is balanced");
 * ``first_success``: the first episode after which the greedy policy balanced all 1000 test
   starts for 200 cycles (evaluated every ``--evaluate-every`` episodes for the online learners,
   after every episode for NFQ);
 * the final greedy policy's balanced fraction, and its pole-angle range in degrees over the
-  200 cycles from the first test start, whole and after cycle 50 ("once balanced"; seed 004:
+  200 cycles from the first test start, whole and after cycle 50 ("once balanced"; the dissertation:
   -3.43 to +2.29 deg for RBF-Q, then within [-1.14, 0]).
 
 ``--nfq-config YAML`` replaces NFQ's LearnConfig overrides (:data:`NFQ_OPTIONS`); give it its
 own ``--out``, since a trial recorded under other options is refused, not reused.
 
-Seed 004 reports each of its agents solving the task "within 1500 episodes" without a number;
-the goal of issue 6 is NFQ needing at least ten times fewer episodes than the online learners.
+The dissertation reports each of its agents solving the task "within 1500 episodes" without a
+number; the goal of issue 6 is NFQ needing at least ten times fewer episodes than the online
+learners.
 
 Peer (``--learners ...,sb3-dqn``, the optional peers extra): Stable-Baselines3's DQN with
 rl-baselines3-zoo's CartPole-v1 settings (:data:`ZOO_DQN`) on the same task through loopfit's

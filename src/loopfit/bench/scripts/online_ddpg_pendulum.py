@@ -1,9 +1,9 @@
-"""Seed 001's DDPG on the pendulum, gamma 0.99 and 0.999, beside Stable-Baselines3's DDPG.
+"""The quadrotor altitude thesis' DDPG on the pendulum, gamma 0.99 and 0.999, beside SB3's DDPG.
 
 Run with ``loopfit bench online-ddpg-pendulum [--seeds 3] [--episodes 100] [--workers 2]
-[--peers]`` (then ``--report-only``); ``--quick`` for a smoke test. Protocol (seed 001 sect.
-3.3, SPECS.md 3.4; issue 6): task ``pendulum-swingup`` (Gymnasium Pendulum-v1's dynamics to
-1e-9, cost = -reward, 200-cycle episodes); loopfit's DDPG with seed 001's settings (400-300
+[--peers]`` (then ``--report-only``); ``--quick`` for a smoke test. Protocol (the thesis,
+sect. 3.3; issue 6): task ``pendulum-swingup`` (Gymnasium Pendulum-v1's dynamics to
+1e-9, cost = -reward, 200-cycle episodes); loopfit's DDPG with the thesis' settings (400-300
 networks, Adam 1e-4 / 1e-3, batch 64, tau 0.001, critic L2 1e-3, OU noise theta 0.15 sigma 0.2)
 for ``--episodes`` episodes (100 = 20k steps) at gamma 0.99 and 0.999. The greedy policy is
 tested on the task's test starts; the figure is the mean return (= -mean cost per episode)
@@ -12,7 +12,7 @@ after the last episode and its best over the run. With ``--peers``, Stable-Basel
 number of steps and its deterministic policy is tested on the same starts through loopfit's
 loop; ``--peers ddpg,td3,sac`` adds SB3's TD3 (Gaussian noise 0.1) and SAC (its own
 stochastic policy), each at its defaults, at the gammas of ``--peer-gammas``.
-Published: the SB3 zoo reaches about -150 after 20k steps; seed 001 reports a swing-up
+Published: the SB3 zoo reaches about -150 after 20k steps; the thesis reports a swing-up
 before 200 episodes, better with gamma 0.999.
 """
 

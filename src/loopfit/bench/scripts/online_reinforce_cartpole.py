@@ -1,15 +1,16 @@
-"""Seed 001's REINFORCE on the 200-step cart-pole, with and without return normalisation.
+"""The quadrotor altitude thesis' REINFORCE on the 200-step cart-pole, with and without
+return normalisation.
 
 Run with ``loopfit bench online-reinforce-cartpole [--seeds 3] [--episodes 2000] [--workers 2]``
-(then ``--report-only``); ``--quick`` for a smoke test. Protocol (seed 001 sect. 3.2, SPECS.md
-3.4; issue 6): task ``cartpole-balance-200`` (CartPole-v0's limits, starts and 200-step
-episodes on loopfit's cart-pole plant), REINFORCE with seed 001's 4-10-2-2 ReLU softmax network,
+(then ``--report-only``); ``--quick`` for a smoke test. Protocol (the thesis, sect. 3.2;
+issue 6): task ``cartpole-balance-200`` (CartPole-v0's limits, starts and 200-step
+episodes on loopfit's cart-pole plant), REINFORCE with the thesis' 4-10-2-2 ReLU softmax network,
 Adam lr 0.01, gamma 0.95, one update per episode (``iterations_per_episode`` 1), successful
 episodes not trained on, with ``normalise_returns`` on and off. Figures per trial: the first
 episode after which the mean training-episode length over the last 100 episodes is at least
 195 (CartPole-v0's "solved"), the mean length over the last 100 episodes, and the greedy
 policy's balanced fraction of the 1000 test starts (evaluated every 100 episodes; the best and
-the last). Seed 001 shows learning curves for both variants over 2000 episodes, no table.
+the last). The thesis shows learning curves for both variants over 2000 episodes, no table.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
-"""Seed 001's Taxi: tabular Q-learning under three exploration schedules, 10,000 episodes.
+"""The quadrotor altitude thesis' Taxi: tabular Q-learning, three exploration schedules.
 
 Run with ``loopfit bench online-taxi [--seeds 3] [--episodes 10000] [--workers 2]`` (then
-``--report-only``); ``--quick`` for a smoke test. Protocol (seed 001 sect. 3.1, SPECS.md 3.4):
+``--report-only``); ``--quick`` for a smoke test. Protocol (the thesis, sect. 3.1):
 ``gym/Taxi`` (Gymnasium's Taxi, one-hot observations, 200-step limit), Q-learning with alpha
 0.1 and gamma 0.6, epsilon 0.1, 0.2 or 0.2 e^(-t/5000) (t the episode count). Episodes run
 in rounds of 10 (the transition file is rewritten once per round instead of once per episode;
@@ -9,7 +9,7 @@ the table still learns every cycle and the schedules count episodes). The learni
 the mean training return per window of 500 episodes over the seeds, in Gymnasium's reward
 (return = -100 cost + 20 per delivery: the task's cost is 0.01 per step, 0.1 per illegal move,
 0 for the drop-off); the greedy policy is tested every 1000 episodes on the task's test starts.
-Seed 001 shows curves (its figures 3.1 and 3.2) and no table; it finds the decaying epsilon
+The thesis shows curves (its figures 3.1 and 3.2) and no table; it finds the decaying epsilon
 best.
 """
 

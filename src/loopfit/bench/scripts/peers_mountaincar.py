@@ -58,7 +58,7 @@ from loopfit.tasks import make_task
 
 LEARNERS = ("loopfit-nfq", "mushroom-fqi")
 TASK = "mountaincar"
-PAPER = {"first_episodes": 70.95, "best_cost": 28.7}  # NFQ 2005 Table 2 (SPECS.md 3.1)
+PAPER = {"first_episodes": 70.95, "best_cost": 28.7}  # NFQ 2005 Table 2
 
 
 def _run_fqi(seed: int, episodes: int, run_dir: Path, fqi_iterations: int) -> dict:

@@ -1,8 +1,8 @@
-"""GA-tuned PIDs (seed 001 sect. 4.3.2): cart-pole regulator, quadrotor altitude, DC motor PI.
+"""GA-tuned PIDs (the quadrotor altitude thesis, sect. 4.3.2): cart-pole, quadrotor, DC motor.
 
 Run with ``loopfit bench pid-tuning``. For each task: population 50, 60 generations, seed 0,
-fitness the mean squared error of the controlled variable over the evaluation cases (seed
-001's three altitude cases; 20 of the cart-pole's test starts over 1000 cycles). Writes
+fitness the mean squared error of the controlled variable over the evaluation cases (the
+thesis' three altitude cases; 20 of the cart-pole's test starts over 1000 cycles). Writes
 ``bench/results/pid-tuning.json`` and one ``bench/results/pid-<task>.json`` per task (readable
 by ``loopfit compare TASK --controllers pid:FILE``); the gains go into
 ``loopfit.control.presets.PID_GAINS`` by hand, with this command as their source.

@@ -1,12 +1,12 @@
-"""Seed 001's quadrotor altitude study: DDPG with R2/R3/R4, NFQ, NFQCA and the GA-tuned PID.
+"""The quadrotor altitude thesis' study: DDPG with R2/R3/R4, NFQ, NFQCA and the GA-tuned PID.
 
 Run with ``loopfit bench quadrotor-study [--episodes 40] [--workers 2]`` (then
-``--report-only``); ``--quick`` for a smoke test. Protocol (seed 001 chapter 4, issue 6):
+``--report-only``); ``--quick`` for a smoke test. Protocol (the thesis, chapter 4; issue 6):
 
 * each learner trains on its task with seed 0 for ``--episodes`` episodes of 500 cycles (5 s at
   100 Hz) from the training box z_err in [-2, 2] m, z_dot in [-2, 2] m/s:
-  DDPG (seed 001's settings, :class:`loopfit.learn.ddpg.DDPGConfig` defaults without the
-  critic's L2, which seed 001 dropped for the quadrotor) on
+  DDPG (the thesis' settings, :class:`loopfit.learn.ddpg.DDPGConfig` defaults without the
+  critic's L2, which the thesis dropped for the quadrotor) on
   ``quadrotor-altitude-r2`` (observation z_err, z_dot, z_ddot), ``-r3`` and ``-r4`` (the
   lookback observation with the previous pwm); NFQ (one Q output per action on a 20-20 tanh
   trunk, three iterations per episode from fresh weights) and NFQCA (fresh critic weights)
@@ -14,8 +14,8 @@ Run with ``loopfit bench quadrotor-study [--episodes 40] [--workers 2]`` (then
   gamma 0.98 (the task's 0.99999 is the DDPG setting: a bootstrapped sigmoid output cannot
   hold a 500-cycle undiscounted sum), collecting greedily (epsilon 0);
 * each run evaluates its greedy policy on the three cases after every episode and keeps the
-  best (seed 001 reports "the best agent obtained"; a run with no successful policy, every
-  case ending within 0.05 m, gives its latest); it flies seed 001's three evaluation cases,
+  best (the thesis reports "the best agent obtained"; a run with no successful policy, every
+  case ending within 0.05 m, gives its latest); it flies the thesis' three evaluation cases,
   z_err(0) = -1, 0, +1 m at rest, 500 cycles, beside the GA-tuned PID
   (``bench/results/pid-quadrotor-altitude.json``, :data:`loopfit.control.presets.PID_GAINS`);
 * per case: rise time (10 % to 90 % of the step), settling time (2 % band), overshoot,
@@ -24,7 +24,7 @@ Run with ``loopfit bench quadrotor-study [--episodes 40] [--workers 2]`` (then
   state at rest), from :func:`loopfit.metrics.response_metrics`; a
   controller that leaves the working set (abs(z_err) > 2 m) is marked as failed.
 
-Seed 001's finding: only the RL controller removed the steady-state error, with a more erratic
+The thesis' finding: only the RL controller removed the steady-state error, with a more erratic
 input than the PID. Issue 6's goal: a learned controller better than the PID on all five figures.
 Overlay plots per case go to ``<out>/case-*.png``.
 """
@@ -72,7 +72,8 @@ _NFQ = {
         "hint_to_goal_repeat": 0,
     },
 }
-# seed 001 sect. 4.3.1: "the use of L2 regularization of the critic networks was therefore omitted"
+# the quadrotor altitude thesis, sect. 4.3.1: "the use of L2 regularization of the critic
+# networks was therefore omitted"
 _DDPG = {"learner": "ddpg", "iterations_per_episode": 1, "options": {"critic_weight_decay": 0.0}}
 # the integrating output (pwm increments, quadrotor-altitude-delta), see LEARNERS' note
 _NFQ_DELTA = {
@@ -244,7 +245,7 @@ def _controller(record: dict) -> Controller:
 
 
 def fly_cases(label: str, task_name: str, controller) -> tuple[dict, object]:
-    """The controller on seed 001's three cases: per-case figures and the trajectories."""
+    """The controller on the thesis' three cases: per-case figures and the trajectories."""
 
     task = make_task(task_name)
     (row,) = compare(task, {label: controller})  # the per-case figures follow, once

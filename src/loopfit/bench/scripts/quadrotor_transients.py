@@ -1,12 +1,12 @@
 """Which step responses the quadrotor's pwm increments allow, beside the GA-tuned PID's.
 
-Run with ``loopfit bench quadrotor-transients [--out DIR]`` (about 30 s; ``--quick`` for a
-coarse grid). Issue 6 asks for a learned controller better than the PID on all five figures of
-seed 001's two step cases (z_err(0) = -1 and +1 m at rest, held by the hover pwm 121). The
-learners that come closest (docs/benchmarks.md, the quadrotor study) choose pwm increments of
-at most 10 per 10 ms cycle (``quadrotor-altitude-delta``), and they lose on the rise time and the
-input's total variation. This search asks whether any input within that rate limit beats the
-PID on both together, and on the overshoot.
+Run with ``loopfit bench quadrotor-transients [--out DIR]`` (about 30 s; ``--quick`` for a coarse
+grid). Issue 6 asks for a learned controller better than the PID on all five figures of the
+quadrotor altitude thesis' two step cases (z_err(0) = -1 and +1 m at rest, held by the hover pwm
+121). The learners that come closest (docs/benchmarks.md, the quadrotor study) choose pwm increments
+of at most 10 per 10 ms cycle (``quadrotor-altitude-delta``), and they lose on the rise time and the
+input's total variation. This search asks whether any input within that rate limit beats the PID on
+both together, and on the overshoot.
 
 The family searched: two-level pulses through the rate limit. From the hover pwm the pwm
 ramps at 10 per cycle to a level P and holds it until cycle n1 (counted from the start), ramps
