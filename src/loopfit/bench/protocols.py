@@ -6,7 +6,8 @@ work it is set beside, and how the script names its repetition count (``--trials
 ``--seeds`` or ``--repetitions``), so ``loopfit bench run NAME --trials N`` means the same for
 every protocol. ``loopfit bench list`` prints them; a run's trials land in the results store
 (:mod:`loopfit.bench.store`) and its compact file in ``bench/results/<name>.json``. The
-figures themselves, with the command and the machine, are in docs/benchmarks.md.
+figures themselves, with the command and the machine, are in docs/benchmarks.md, the tries
+beside them in docs/notebook.md.
 """
 
 from __future__ import annotations

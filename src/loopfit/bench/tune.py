@@ -32,7 +32,8 @@ SearchSpace = Callable[[Any], dict[str, Any]]
 
 def nfq_space(trial: Any) -> dict[str, Any]:
     """NFQ's settings that decide how fast it learns: network size, iterations per episode,
-    fresh weights per iteration, Rprop epochs, hint-to-goal (the seeds' and our pilots' knobs)."""
+    fresh weights per iteration, Rprop epochs, hint-to-goal (the knobs the cited works and
+    docs/notebook.md vary)."""
     hidden = trial.suggest_categorical("hidden", ["5,5", "10,10", "20,20", "32,32"])
     return {
         "iterations_per_episode": trial.suggest_int("iterations_per_episode", 1, 3),

@@ -7,8 +7,8 @@ simulated in one batch; the fewest cycles to the goal without failing is the sta
 over that family. Minimum-time control of this second-order system is bang-bang, so the mean
 over the starts bounds what the best learned policy can reach. The family's minimum is an upper
 bound on the true minimum (a policy outside it could be faster), and it only shrinks with more
-switches: on the first 40 starts two switches give 28.475 cycles and three 28.45
-(docs/benchmarks.md, Table 2, against the paper's best-policy cost 28.7).
+switches (the recorded figures, against NFQ 2005's best-policy cost 28.7, are in
+docs/benchmarks.md and docs/notebook.md, Table 2).
 
 With ``--out`` the per-start minima are stored in ``DIR/results.json`` after every start (with
 the wall time of all passes together), and a run with the same settings continues from the

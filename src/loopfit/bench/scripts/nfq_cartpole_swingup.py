@@ -10,8 +10,9 @@ within 0.2 rad); cost = mean cycles outside that goal, i.e. the swing-up time in
 20 ms. The designed reference is none: the task has no baseline controller registered.
 
 Published figure: Lange, Hafner & Riedmiller (2025) "NFQ2.0: the CartPole benchmark revisited"
-(arXiv 2511.12644): the simulated swing-up learned in 80 to 140 episodes (issue 5); their
-plant, cost and success test differ from ours in details they give and we do not copy, so the comparison is of orders, not of decimals.
+(arXiv 2511.12644): the simulated swing-up learned in 80 to 140 episodes (issue 5); their plant,
+cost and success test differ from ours in details they give and we do not copy, so the comparison is
+of orders, not of decimals.
 """
 
 from __future__ import annotations

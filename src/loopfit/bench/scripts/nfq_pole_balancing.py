@@ -57,10 +57,8 @@ from loopfit.tasks import make_task
 PAPER = {50: 23, 100: 44, 150: 48, 200: 50, 300: 50, 400: 50}  # successes of 50 (Table 1)
 BUDGETS = (50, 100, 150, 200, 300, 400)
 NFQ_OPTIONS: dict = {"reinitialise": True}
-"""Fresh weights before every NFQ iteration, as in the Table 3 configuration: with the weights
-kept, the greedy policy succeeds only now and then (pilot, 4 repetitions x 200 episodes x 20
-iterations: 3 of 4 ever succeeded, none stably); re-initialised, all 4 succeed from iteration
-8-11 on and stay successful (docs/benchmarks.md)."""
+"""Fresh weights before every NFQ iteration, as in the Table 3 configuration (with the weights
+kept the greedy policy succeeds only now and then; the pilot is in docs/notebook.md)."""
 
 
 def run_trial(

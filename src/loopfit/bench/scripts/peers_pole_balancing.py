@@ -61,9 +61,7 @@ if TYPE_CHECKING:
 LEARNERS = ("loopfit-nfq", "loopfit-nfq-20-20", "d3rlpy-nfq", "d3rlpy-dqn")
 HIDDEN = {"loopfit-nfq": (5, 5), "loopfit-nfq-20-20": (20, 20)}
 """loopfit's networks: Table 1's 3-5-5-1, and the 20-20 sigmoid trunk of the double cart-pole
-and swing-up settings (a pilot on repetitions 0, 2 and 3 at 50 episodes: the 5-5 network
-failed on 2 and 3, 20-20 succeeded on all three; a 64-64 ReLU trunk with one output per
-action failed on all three)."""
+and swing-up settings (the pilot that chose it is in docs/notebook.md)."""
 PEER_SETTINGS = {
     "d3rlpy-nfq": {"algorithm": "nfq"},
     "d3rlpy-dqn": {"algorithm": "dqn", "target_update_interval": 1000},

@@ -97,7 +97,7 @@ _NFQ_DELTA_PER_ACTION = {
 }
 PER_ACTION_WEIGHT_DECAY = 1e-5
 """Rprop's L2 penalty in the ``L2`` rows: it keeps the per-action outputs from collapsing
-(docs/benchmarks.md, tests/learn/test_nfq_learning.py)."""
+(docs/notebook.md, tests/learn/test_nfq_learning.py)."""
 
 
 def _with_weight_decay(settings: dict) -> dict:
@@ -133,18 +133,15 @@ LEARNERS: dict[str, tuple[str, dict]] = {
     ),
 }
 """The learners of the study. ``NFQ delta`` and ``NFQCA delta`` choose pwm increments
-(``quadrotor-altitude-delta``), the others the pwm. Pilots (seed 0, 100 episodes) that chose
-the delta settings (docs/benchmarks.md): NFQ's per-action network (the ``NFQ`` row's form)
-collapsed on the delta task, its outputs fell to about 1e-24 for every action, so the greedy
-choice was the first action (-10) and the quadrotor fell (at gamma 0.98 and 0.995); the
-state-action network with 2 iterations per episode and 10 % random increments keeps all three
-cases in the air. NFQCA ended 1.12 m below the set-point at gamma 0.98 and 0.40 m at 0.995.
-``NFQCA delta tanh2`` is NFQCA delta on ``quadrotor-altitude-delta-tanh2`` (the tanh^2
-altitude cost with an increment penalty), ``NFQ delta tanh2`` NFQ delta there at gamma 0.995
-(pilot: at gamma 0.98 it fell in all three cases). ``NFQ L2`` and ``NFQ delta L2`` are the
-per-action network with Rprop's L2 penalty, which ends the collapse. ``NFQ delta precise`` is
-NFQ delta tanh2's learner on ``quadrotor-altitude-delta-precise`` (two tanh^2 scales, an L1
-increment penalty), its first 20 episodes flown by the GA-tuned PID behind the increments."""
+(``quadrotor-altitude-delta``), the others the pwm; NFQ delta uses the state-action network
+(2 iterations per episode, 10 % random increments), since the per-action one collapses on the
+delta task. ``NFQCA delta tanh2`` is NFQCA delta on ``quadrotor-altitude-delta-tanh2`` (the
+tanh^2 altitude cost with an increment penalty), ``NFQ delta tanh2`` NFQ delta there at gamma
+0.995. ``NFQ L2`` and ``NFQ delta L2`` are the per-action network with Rprop's L2 penalty,
+which ends the collapse. ``NFQ delta precise`` is NFQ delta tanh2's learner on
+``quadrotor-altitude-delta-precise`` (two tanh^2 scales, an L1 increment penalty), its first 20
+episodes flown by the GA-tuned PID behind the increments. The pilots that chose these settings
+are in docs/notebook.md (the quadrotor altitude study)."""
 
 
 PEERS: dict[str, str] = {
