@@ -1,4 +1,4 @@
-# NFQ's LearnConfig overrides for seed 004's cart-pole study (docs/benchmarks.md,
+# NFQ's LearnConfig overrides for Ali's cart-pole dissertation study (docs/benchmarks.md,
 # `loopfit bench online-cartpole-study --nfq-config ...`): the study's setting (three
 # iterations per episode, each from fresh weights) with every fit made three times from fresh
 # weights and the fit with the least final MSE kept (`restarts: 3`). Chosen on the pilot seeds
