@@ -356,7 +356,7 @@ def test_a_report_only_pass_keeps_the_runs_date_and_wall_time(tmp_path):
 
 
 def test_the_quadrotor_pid_behind_the_increments_flies_like_the_pid_and_serves_as_a_prior():
-    """PID_SETUPS' delta entries: the same gains, the output as a step from the held pwm."""
+    """The delta tasks' PID presets: the same gains, the output as a step from the held pwm."""
     study = _load("quadrotor_study")
     from loopfit.control import NearestAction
     from loopfit.control.presets import pid_preset

@@ -20,9 +20,8 @@ from loopfit.control.pid import PIDChannel, PIDSetup
 from loopfit.tasks.base import Task
 from loopfit.tasks.profile import PIDPreset
 from loopfit.tasks.quadrotor import HOVER_PWM
-from loopfit.tasks.registry import make_task
 
-__all__ = ["HOVER_PWM", "PID_SETUPS", "load_pid", "pid_preset", "pid_setup", "save_pid"]
+__all__ = ["HOVER_PWM", "load_pid", "pid_preset", "pid_setup", "save_pid"]
 
 
 def _recorded(task: Task) -> PIDPreset:
@@ -41,23 +40,6 @@ def pid_setup(task: Task) -> PIDSetup:
 def pid_preset(task: Task) -> Controller:
     """The GA-tuned PID recorded for ``task``."""
     return pid_setup(task).controller(np.array(_recorded(task).gains), task.plant.dt_s)
-
-
-class _SetupsByTaskName:
-    """``PID_SETUPS[name]``: :func:`pid_setup` of the registered task ``name``, read from its
-    profile (for scripts that name tasks; nothing is stored here)."""
-
-    def __getitem__(self, name: str) -> PIDSetup:
-        try:
-            return pid_setup(make_task(name))
-        except ValueError as error:
-            raise KeyError(str(error)) from None
-
-    def __contains__(self, name: object) -> bool:
-        return isinstance(name, str) and make_task(name).profile.pid is not None
-
-
-PID_SETUPS = _SetupsByTaskName()
 
 
 def save_pid(path: str | Path, setup: PIDSetup, gains: np.ndarray, **provenance: Any) -> Path:

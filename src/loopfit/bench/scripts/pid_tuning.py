@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from loopfit.control.presets import PID_SETUPS, save_pid
+from loopfit.control.presets import pid_setup, save_pid
 from loopfit.experiment.rundir import environment_info
 from loopfit.learn.pid_tuning import GAConfig, tune_pid
 from loopfit.tasks import make_task
@@ -85,7 +85,7 @@ def main() -> None:
         start = time.perf_counter()
         ga, gains = tune_pid(
             task,
-            PID_SETUPS[name],
+            pid_setup(task),
             variable,
             starts=starts,
             cycles=cycles,
@@ -98,7 +98,7 @@ def main() -> None:
         suffix = "-quick" if args.quick else ""
         save_pid(
             args.out / f"pid-{name}{suffix}.json",
-            PID_SETUPS[name],
+            pid_setup(task),
             gains,
             command="loopfit bench pid-tuning",
             seed=args.seed,
