@@ -2,7 +2,9 @@
 
 Start-state sets, the goal set S+, the failure set S- (leaving the working set, or entering one
 of the failure boxes), the immediate cost, termination at goal (TG) or not (NoTG), the episode
-lengths, the discrete action set and the observation the controller sees (SPECS.md sect. 1).
+lengths, the discrete action set and the observation the controller sees. The conventions (costs
+minimised, failure target C- = 1, TG/NoTG) are those of Riedmiller 2005 and Riedmiller et al.
+2009, sect. 3.3.
 """
 
 from __future__ import annotations
@@ -72,7 +74,8 @@ class Task:
         Maps plant states (B, n) to what the controller sees; identity by default.
     hint_states
         States with known zero path cost for the hint-to-goal heuristic (default: the goal
-        centre, e.g. (0, 0, 0, 0) for the cart-pole regulator as on seed 000's slide).
+        centre, e.g. (0, 0, 0, 0) for the cart-pole regulator as in Riedmiller, Neural RL for
+        Control (lecture slides)).
     input_bounds
         Box over the plant inputs that a continuous-action controller may use (NFQCA, DDPG,
         PID); ``None``: the span of the discrete action set.
@@ -87,8 +90,9 @@ class Task:
         episode, load torques that step. Per-episode parameters (a load torque drawn per
         episode, a set-point) are state variables with zero derivative, drawn with the starts.
     fixed_test_starts
-        A fixed list of test start states (k, n) instead of draws from ``test_starts`` (seed
-        001's three altitude cases); asked for more than k, the list repeats in order.
+        A fixed list of test start states (k, n) instead of draws from ``test_starts`` (the
+        quadrotor altitude thesis's three altitude cases); asked for more than k, the list repeats
+        in order.
     start_sampler
         Draws start states where boxes cannot describe them (a Gymnasium environment's reset,
         history-augmented states); used for both training and test starts instead of the boxes.

@@ -155,18 +155,13 @@ def _box(**bounds: tuple[float, float] | float) -> Box:
 def cartpole_regulator() -> Task:
     """Bring the cart to x = 0 +- 0.05 m with the pole within 3 deg, and keep it there (NoTG).
 
-    Riedmiller (2005) Table 3 / seed 000: training starts x in [-2.3, 2.3] m, theta in
-    [-0.3, 0.3] rad, velocities 0, 100-cycle episodes; test starts x in [-1, 1] m, theta in
+    Riedmiller 2005, Table 3 (also in the lecture slides): training starts x in [-2.3, 2.3] m, theta
+    in [-0.3, 0.3] rad, velocities 0, 100-cycle episodes; test starts x in [-1, 1] m, theta in
     [-0.3, 0.3] rad, 3000-cycle episodes; failure abs(x) > 2.4 m or abs(theta) > 0.7 rad (CLS^2);
     actions +-10 N; minimum-time cost c_trans = 0.01.
 
-    gamma is 0.98. NFQ 2005 does not state it for this table and seed 002's default is 1, but
-    with gamma 1 (clipped or unclipped targets, 5-5-5-1 or 20-10 hidden units, one NFQ
-    iteration per episode) no run of ours found a successful policy within 300-400 episodes:
-    without discounting the Q values of states more than 100 cycles from the goal exceed the
-    failure target and the policy there is arbitrary; with 0.95 the goal 100 cycles away is
-    worth almost nothing against staying outside it, and policies balance without centring
-    (docs/benchmarks.md).
+    gamma is 0.98: Riedmiller 2005 does not state it for this table and the default of
+    Riedmiller et al. 2009 is 1 (why 0.98: docs/design-notes.md).
     """
     return Task(
         name="cartpole-regulator",
@@ -213,19 +208,20 @@ def cartpole_balance() -> Task:
 
 @register_task("cartpole-balance-200")
 def cartpole_balance_200() -> Task:
-    """Seed 004's cart-pole study: CartPole-v0's limits and starts, 200-cycle episodes.
+    """The cart-pole of Ali, cart-pole dissertation: CartPole-v0's limits and starts, 200 cycles.
 
-    Seed 004 (sect. 3, appendix I) learns on Gymnasium's CartPole-v0: failure at abs(theta) >
-    12 deg or abs(x) > 2.4 m, starts with all four variables uniform in [-0.05, 0.05], episodes
-    of at most 200 steps, "balanced" meaning 200 steps without failure; its agents discount by
-    0.98. Here on loopfit's cart-pole plant (the same Barto/Sutton/Florian equations, RK4
-    instead of Gymnasium's Euler step), avoidance cost, 200-cycle training and test episodes,
-    gamma 0.98. ``gym/CartPole-v1`` is Gymnasium's own environment for a step-for-step check.
+    The dissertation (sect. 3, appendix I) learns on Gymnasium's CartPole-v0: failure at
+    abs(theta) > 12 deg or abs(x) > 2.4 m, starts with all four variables uniform in
+    [-0.05, 0.05], episodes of at most 200 steps, "balanced" meaning 200 steps without failure;
+    its agents discount by 0.98. Here on loopfit's cart-pole plant (the same Barto/Sutton/Florian
+    equations, RK4 instead of Gymnasium's Euler step), avoidance cost, 200-cycle training and test
+    episodes, gamma 0.98.
+    ``gym/CartPole-v1`` is Gymnasium's own environment for a step-for-step check.
     """
     return dataclasses.replace(
         cartpole_balance(),
         name="cartpole-balance-200",
-        description="seed 004: CartPole-v0's limits and starts, 200-cycle episodes (avoidance)",
+        description="Ali's dissertation: CartPole-v0's limits and starts, 200 cycles (avoidance)",
         train_starts=_box(x=0.05, x_dot=0.05, theta=0.05, theta_dot=0.05),
         test_starts=_box(x=0.05, x_dot=0.05, theta=0.05, theta_dot=0.05),
         test_cycles=200,

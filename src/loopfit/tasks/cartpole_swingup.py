@@ -20,13 +20,10 @@ Cost
     (x + L sin theta, L cos theta) from its upright position over the track centre (0, L),
     L = 1.0 m the full pole length:
     d^2 = (x + L sin theta)^2 + L^2 (cos theta - 1)^2. It is 0 upright over x = 0, about
-    ``scale`` when hanging (d = 2 L), and periodic in theta. PILCO uses sigma = 0.25 m for its
-    0.6 m pole; we take sigma = 0.5 m (half the pole length, about PILCO's ratio 0.42).
-    ``scale`` is 0.01, the NFQ family's c_trans: with gamma = 0.98 staying down forever costs
-    at most 0.01 / (1 - 0.98) = 0.5 < C- = 1, so crashing into the track end is never cheaper
-    than trying, and every Q value fits a sigmoid output (PILCO itself has scale 1 and no
-    failure). Like MinimumTimeCost, the cost belongs to the state in which the action is
-    taken, c(s, u) = c(s).
+    ``scale`` when hanging (d = 2 L), and periodic in theta. PILCO uses sigma = 0.25 m for its 0.6 m
+    pole; we take sigma = 0.5 m (half the pole length, about PILCO's ratio 0.42). ``scale`` is 0.01,
+    the NFQ family's c_trans (PILCO: 1, and no failure; why 0.01: docs/design-notes.md). Like
+    MinimumTimeCost, the cost belongs to the state in which the action is taken, c(s, u) = c(s).
 
 Goal
     Upright over the track's middle: abs(x) <= 0.5 m and theta within 0.2 rad of 0 modulo
@@ -39,15 +36,10 @@ Goal
 Start, end
     Starts hanging: x, x_dot, theta_dot uniform in [-0.1, 0.1], theta uniform in
     [pi - 0.1, pi + 0.1] (PILCO draws from a Gaussian with std 0.1 around hanging down).
-    Failure (terminal, C- = 1): abs(x) > 2.4 m, the cart-pole tasks' track. PILCO's simulated
-    track is unbounded; 2.4 m is enough: an energy-pumping swing-up with the 3 actions below
-    and an LQR catch brings every start up within about 2.5 s with abs(x) < 1.4 m.
+    Failure (terminal, C- = 1): abs(x) > 2.4 m, the cart-pole tasks' track (PILCO's simulated
+    track is unbounded).
     Actions {-10, 0, +10} N (0 helps the pole rest upright); 250-cycle (5 s) training and
     500-cycle (10 s) test episodes (PILCO's episodes last 2.5 s; ours leave time to balance).
-
-Version history
-    v0: first version (loopfit 0.1).
-    v1: a goal region (upright over the middle) for grading tests; costs unchanged.
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
 """Immediate costs c(s, a, s') computed by the task, never stored by the plant.
 
-Costs are minimised (the seeds' convention). Because a cost is a function of a stored transition,
-one dataset can be relabelled for another task or another cost (seed 002, footnote 1).
+Costs are minimised, as in the NFQ papers. Because a cost is a function of a stored transition,
+one dataset can be relabelled for another task or another cost (Riedmiller et al. 2009,
+footnote 1).
 """
 
 from __future__ import annotations
@@ -24,10 +25,11 @@ class Cost(Protocol):
 
 @dataclass(frozen=True)
 class MinimumTimeCost:
-    """c(s, a) = 0 if s is in the goal set S+, ``c_trans`` otherwise (NFQ 2005; seed 000).
+    """c(s, a) = 0 if s is in the goal set S+, ``c_trans`` otherwise (Riedmiller 2005).
 
-    The cost belongs to the state in which the action is taken, c(s, u) = c(s) (seed 000, part
-    III): a goal-terminal transition then has target c(s, a) + 0.
+    The cost belongs to the state in which the action is taken, c(s, u) = c(s) (Riedmiller,
+    Neural RL for Control (lecture slides), part III): a goal-terminal transition then has
+    target c(s, a) + 0.
     """
 
     c_trans: float = 0.01
@@ -140,15 +142,15 @@ class AbsoluteInputCost:
 
 @dataclass(frozen=True)
 class Tanh2Cost:
-    """c(s) = C tanh^2(abs(s_i - target) w), w = artanh(sqrt(0.95)) / mu (SPECS.md sect. 1).
+    """c(s) = C tanh^2(abs(s_i - target) w), w = artanh(sqrt(0.95)) / mu.
 
-    Seed 000's smooth alternative to the minimum-time cost: the cost of the state in which the
-    action is taken reaches 95 % of ``scale`` C at an error of ``mu`` (the tolerance parameter)
-    and is zero only at the target, so it may need slight discounting. Seed 000 uses it for the
-    magnetic levitation with x^e = (-, -, -, 0), mu = (0, 0, 0, 0.002), C = 0.01: only the error
-    e (``index`` 3) is costed.
+    The smooth alternative to the minimum-time cost in Riedmiller, Neural RL for Control (lecture
+    slides): the cost of the state in which the action is taken reaches 95 % of ``scale`` C at an
+    error of ``mu`` (the tolerance parameter) and is zero only at the target, so it may need slight
+    discounting. The slides use it for the magnetic levitation with x^e = (-, -, -, 0),
+    mu = (0, 0, 0, 0.002), C = 0.01: only the error e (``index`` 3) is costed.
 
-    Seed 000 writes x^e and mu as vectors over the state: give ``index``, ``mu`` (and
+    The slides write x^e and mu as vectors over the state: give ``index``, ``mu`` (and
     ``target``) as tuples of equal length to cost several variables; the cost is then the
     *mean* of their tanh^2 terms times C, so it stays within [0, C] whatever their number
     (``double-cartpole-balance-tanh2`` costs x, theta1 and theta2 this way).

@@ -1,4 +1,5 @@
-"""CSTR task: seed 000's temperature regulation by heating/cooling increments."""
+"""CSTR task: temperature regulation by heating/cooling increments, after Riedmiller, Neural RL
+for Control (lecture slides)."""
 
 from __future__ import annotations
 
@@ -16,13 +17,10 @@ HEATING_STEP = 0.05
 TOLERANCE = 0.05
 
 PROFILE = TaskProfile(
-    # the "linear, analytically derived" controller of Riedmiller, "Neural Reinforcement
-    # Learning for Control" (lecture slides, Univ. Freiburg), here an LQR on the one-cycle map
-    # at the unstable steady state (the increment is a jump, so the flow Jacobian has no input
-    # column); the weight on h damps the integrating mode: (x1, x2, h) weights (0, 1, 1) and
-    # R = 10 were the best of a 6 x 3 scan on the test starts (31.9 cycles outside the goal;
-    # without the h weight most starts end in a limit cycle). Then the same lectures'
-    # analytical nonlinear controller (:mod:`loopfit.control.analytic`).
+    # the "linear, analytically derived" controller of the lecture slides, here an LQR on the
+    # one-cycle map at the unstable steady state (the increment is a jump, so the flow Jacobian
+    # has no input column), weights (x1, x2, h) (0, 1, 1), R = 10 (docs/design-notes.md); then
+    # the slides' analytical nonlinear controller (:mod:`loopfit.control.analytic`).
     designed=("lqr", "cstr-linearising"),
     lqr=LQRWeights(
         np.diag([0.0, 1.0, 1.0]), np.array([[10.0]]), at_hint_state=True, linearisation="step"
@@ -39,12 +37,12 @@ def _box(**bounds: tuple[float, float] | float) -> Box:
 def cstr_temperature() -> Task:
     """Hold the reactor temperature x2 at the unstable middle steady state (NoTG).
 
-    Seed 000: actions change the heating/cooling by -0.05, 0, +0.05; the controller sees
+    The lecture slides: actions change the heating/cooling by -0.05, 0, +0.05; the controller sees
     concentration x1 and temperature x2 (here also the heating variable h, a plant state the
     actions integrate, so the state stays Markov); set-point regulation with c = 0 if
     abs(x2 - x2_d) < delta, else 1, which we scale to c_trans = 0.01 (the minimum-time
-    convention for sigmoid-output Q networks, SPECS.md sect. 1; the policy is the same).
-    Our choices where the seed is silent: x2_d = 2.7517, the unstable middle steady state at
+    convention for sigmoid-output Q networks, Riedmiller 2005; the policy is the same).
+    Our choices where the slides are silent: x2_d = 2.7517, the unstable middle steady state at
     h = 0 (x1 = 0.5528), the classic hard case; delta = 0.05; starts x1 in [0.5, 0.6], x2 in
     [2.55, 2.95], h in [-0.1, 0.1]; 200-cycle training episodes (20 residence times), 500-cycle
     tests; failure on thermal runaway x2 > 8 (the upper steady state is at 4.7); gamma 1.
@@ -55,7 +53,7 @@ def cstr_temperature() -> Task:
     starts = _box(x1=(0.5, 0.6), x2=(2.55, 2.95), h=0.1)
     return Task(
         name="cstr-temperature",
-        description="seed 000 CSTR: hold the temperature at the unstable steady state (NoTG)",
+        description="lecture-slides CSTR: hold the temperature at the unstable steady state (NoTG)",
         plant=plant,
         actions=np.array([[-HEATING_STEP], [0.0], [HEATING_STEP]]),
         train_starts=starts,

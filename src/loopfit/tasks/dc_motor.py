@@ -1,4 +1,5 @@
-"""DC motor speed tasks: seed 002's set-point regulation, with steps of the set-point."""
+"""DC motor speed tasks: the set-point regulation of Riedmiller et al. 2009 (case study II), with
+steps of the set-point."""
 
 from __future__ import annotations
 
@@ -16,13 +17,14 @@ from loopfit.tasks.registry import register_task
 
 _NAMES = ("I", "U", "E", "w", "T_L")
 DELTA_U_V = (-0.3, -0.1, -0.01, 0.0, 0.01, 0.1, 0.3)
-"""Seed 002 sect. 5.3: the action set of the integrating output."""
+"""The action set of the integrating output, in V (Riedmiller et al. 2009, sect. 5.3)."""
 SPEED_RANGE_RAD_S = 1.0
 """Set-points w_d in [-1, 1] rad/s (a choice: about 80% of the no-load speed at 12 V)."""
 LOAD_RANGE_N_M = 0.02
 """Load torques T_L in [-0.02, 0.02] N m (a choice: shifts w_ss by up to 0.2 rad/s)."""
 TOLERANCE_RAD_S = 0.02
-"""Goal abs(E) <= delta with delta = 0.02 rad/s (seed 002 eq. 9 leaves delta open)."""
+"""Goal abs(E) <= delta with delta = 0.02 rad/s (Riedmiller et al. 2009, eq. 9, leave delta
+open)."""
 NOISE_STD = (0.05, 0.0, 0.005, 0.005)
 """Measurement noise on (I [A], U [V], E [rad/s], w [rad/s]); U is the controller's own."""
 SET_POINT_PERIOD = 100
@@ -32,12 +34,11 @@ PROFILE = TaskProfile(map_variables=("E", "w"))
 """Value map of the DC motor tasks: the speed error over the speed."""
 
 SPEED_PI = PIDPreset(
-    # A PI on the speed error (Riedmiller et al. 2009, "Reinforcement learning for robot
-    # soccer", compare against one): the observation is (I, U, E, w) with E = w_d - w, so the
-    # PI acts on column 2 (set-point 0: its error is -E, hence negative gains) and produces the
-    # voltage U, which the task's integrating input turns into the step U_cmd - U (column 1),
-    # clipped to the action set's +-0.3 V per cycle. No derivative term (kd scale 0); U
-    # saturates at +-24 V.
+    # A PI on the speed error (Riedmiller et al. 2009 compare against one): the observation is
+    # (I, U, E, w) with E = w_d - w, so the PI acts on column 2 (set-point 0: its error is -E,
+    # hence negative gains) and produces the voltage U, which the task's integrating input turns
+    # into the step U_cmd - U (column 1), clipped to the action set's +-0.3 V per cycle. No
+    # derivative term (kd scale 0); U saturates at +-24 V.
     PIDStructure(
         (PIDChannel(2, setpoint=0.0, windup=1.0),),
         u_min=-24.0,
@@ -57,7 +58,7 @@ def _box(**bounds: tuple[float, float] | float) -> Box:
 
 
 def _observe(x: np.ndarray) -> np.ndarray:
-    """Seed 002's controller input (I, U, E, w): the state without the (unmeasured) load."""
+    """The controller input (I, U, E, w) of Riedmiller et al. 2009: the state without the load."""
     return x[:, :4]
 
 
@@ -134,31 +135,31 @@ def _task(name: str, description: str, **overrides: object) -> Task:
 
 @register_task("dcmotor-speed")
 def dcmotor_speed() -> Task:
-    """Reach and hold a speed set-point under a constant load (seed 002 sect. 5, NoTG).
+    """Reach and hold a speed set-point under a constant load (NoTG).
 
-    Cost: seed 002 eq. (9), c = 0 if abs(w_d - w) < delta else 0.01, delta = 0.02 rad/s;
-    gamma 1 (seed 002's default); no terminal states (seed 002 sect. 5.2), so the working set
-    is unbounded and the voltage saturates at +-24 V instead of failing. Episodes: 150 cycles
-    (5 s, seed 002's data-collection episodes), test 300 cycles. Set-point w_d in [-1, 1]
-    rad/s and load T_L in [-0.02, 0.02] N m drawn per episode. Test starts: the motor at rest
-    with U = 0. Training starts: also at rest, but with the integrated voltage anywhere in
-    [-12, 12] V, so that random exploration (a random walk of U) covers the whole speed range.
-    Measurement noise N(0, std^2) with std (0.05 A, 0 V, 0.005 rad/s, 0.005 rad/s) on the
-    observation (I, U, E, w), independent per column; the load is not observed (the seed's
-    controller has to cope with unknown loads).
+    Source: Riedmiller et al. 2009, sect. 5. Cost: eq. (9), c = 0 if abs(w_d - w) < delta else
+    0.01, delta = 0.02 rad/s; gamma 1 (the paper's default); no terminal states (sect. 5.2), so
+    the working set is unbounded and the voltage saturates at +-24 V instead of failing.
+    Episodes: 150 cycles (5 s, the paper's data-collection episodes), test 300 cycles. Set-point
+    w_d in [-1, 1] rad/s and load T_L in [-0.02, 0.02] N m drawn per episode. Test starts: the
+    motor at rest with U = 0. Training starts: also at rest, but with the integrated voltage
+    anywhere in [-12, 12] V, so that random exploration (a random walk of U) covers the whole
+    speed range. Measurement noise N(0, std^2) with std (0.05 A, 0 V, 0.005 rad/s, 0.005 rad/s)
+    on the observation (I, U, E, w), independent per column; the load is not observed (the
+    paper's controller has to cope with unknown loads).
     """
     return _task(
         "dcmotor-speed",
-        "seed 002: regulate a DC motor's speed to a set-point under an unknown load (NoTG)",
+        "Riedmiller et al. 2009: a DC motor's speed to a set-point under an unknown load (NoTG)",
         profile=replace(PROFILE, pid=SPEED_PI),
     )
 
 
 @register_task("dcmotor-speed-tracking")
 def dcmotor_speed_tracking() -> Task:
-    """Follow a set-point that steps every 100 cycles (seed 002 fig. 11), otherwise as above."""
+    """Follow a set-point that steps every 100 cycles (Riedmiller et al. 2009, fig. 11)."""
     return _task(
         "dcmotor-speed-tracking",
-        "seed 002 fig. 11: follow a DC motor speed set-point that steps every 3.3 s (NoTG)",
+        "Riedmiller et al. 2009 fig. 11: a DC motor speed set-point stepping every 3.3 s (NoTG)",
         exogenous=SetPointSteps(),
     )

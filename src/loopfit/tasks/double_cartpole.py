@@ -1,19 +1,13 @@
 """Double cart-pole tasks: balancing (avoidance) and the upright regulator (NoTG).
 
-Seed 000 ("Double cart pole" slides, NFQCA case study) gives the state with
-``x in [-0.3, 0.3] m``, ``theta_i in [-0.25, 0.25] rad``, the velocities without a range, and
-the action ``u = voltage in [-6, 6] V``; the learners "balance forever" after 136 episodes
-(NFQCA) and 364 episodes (NFQ with discrete actions), at most 500 episodes. We read the two
-state ranges as the **working set** (the region where the controller must keep the plant;
-leaving it is a failure), not as start ranges: they sit in the same table as the voltage
-limits, the velocities, which a start set would also have to bound, are left open, and from
-starts anywhere in that box the plant cannot be caught with 6 V (an LQR with saturated input
-loses about half of the starts with ``abs(theta_i) <= 0.1 rad``, and starts where the two poles
-lean 0.05 rad to opposite sides). The start sets below are our choice: every start in them
-is caught by a saturated LQR and by the same LQR rounded to the 5-level action set.
+Source: Riedmiller, Neural RL for Control (lecture slides), "Double cart pole" (NFQCA case
+study): state ranges x in [-0.3, 0.3] m and theta_i in [-0.25, 0.25] rad, here the **working
+set** (leaving it is a failure), not the start set; input voltage in [-6, 6] V. The start sets
+are our choice: every start in them is caught by a saturated LQR and by the same LQR rounded to
+the 5-level action set (why, and the slides' results: docs/design-notes.md).
 
-The discrete action set is {-6, -3, 0, 3, 6} V (the seed's NFQ controller used discrete
-actions but does not list them); ``input_bounds`` is the seed's [-6, 6] V for NFQCA and other
+The discrete action set is {-6, -3, 0, 3, 6} V (the slides' NFQ controller used discrete
+actions but does not list them); ``input_bounds`` is the slides' [-6, 6] V for NFQCA and other
 continuous-action learners. The plant is :class:`loopfit.plants.double_cartpole.DoubleCartPole`
 with its defaults (CLS^2 ``CartDoublePole`` masses and lengths, dt 0.02 s, Quanser IP02 motor).
 """
@@ -82,7 +76,7 @@ def _actions() -> np.ndarray:
 
 @register_task("double-cartpole-balance")
 def double_cartpole_balance() -> Task:
-    """Keep both poles within 0.25 rad and the cart within 0.3 m (seed 000), avoidance.
+    """Keep both poles within 0.25 rad and the cart within 0.3 m (the lecture slides), avoidance.
 
     Zero cost per cycle; failure (leaving the working set) is terminal with cost C- = 1.
     Starts: x in [-0.1, 0.1] m, theta_i in [-0.03, 0.03] rad, velocities 0 (our choice, see the
@@ -111,16 +105,14 @@ def double_cartpole_balance() -> Task:
 
 @register_task("double-cartpole-balance-tanh2")
 def double_cartpole_balance_tanh2() -> Task:
-    """``double-cartpole-balance`` with seed 000's tanh^2 cost on x, theta1 and theta2.
+    """``double-cartpole-balance`` with the lecture slides' tanh^2 cost on x, theta1, theta2.
 
     The same plant, starts, working set, training and test lengths and success criterion (no
     start leaves the working set in 3000 cycles), so a policy learned here is judged exactly as
     on ``double-cartpole-balance``; only the learner's cost differs: c(s) = 0.01 * mean of
     tanh^2(|s_i| w_i) over x (mu = 0.1 m) and both pole angles (mu = 0.05 rad), failure C- = 1.
-    The avoidance cost is zero everywhere inside the working set, so NFQCA's critic is flat
-    there and gives the actor no direction; the smooth cost pulls the cart and the poles to the
-    centre (pilot, seed 0: NFQCA balanced all 1000 test starts for 60 s from episode 121, where
-    the avoidance cost had none within 385; docs/benchmarks.md).
+    The smooth cost pulls the cart and the poles to the centre, where the avoidance cost is
+    flat and gives NFQCA's actor no direction (docs/design-notes.md).
     """
     base = double_cartpole_balance()
     return replace(
@@ -135,12 +127,12 @@ def double_cartpole_balance_tanh2() -> Task:
 def double_cartpole_regulator() -> Task:
     """Bring the cart to x = 0 +- 0.05 m with both poles within 0.05 rad and keep it (NoTG).
 
-    The set-point form of seed 000's "standard cost function": c(s, u) = 0 inside the
+    The set-point form of the lecture slides' "standard cost function": c(s, u) = 0 inside the
     tolerated region and c_trans = 0.01 outside it (minimum-time cost, as for the NFQ 2005
-    cart-pole regulator), failure outside the seed's working set (terminal, C- = 1), no
-    termination at the goal. Seed 000 does not give the tolerances; ours are the cart-pole
+    cart-pole regulator), failure outside the slides' working set (terminal, C- = 1), no
+    termination at the goal. The slides do not give the tolerances; ours are the cart-pole
     regulator's 0.05 m for the cart and ~3 deg (0.05 rad) for the poles, which the 5-level
-    quantised LQR holds (its limit cycle stays within 0.055 m and 0.03 rad). Starts:
+    quantised LQR holds. Starts:
     x in [-0.2, 0.2] m, theta_i in [-0.03, 0.03] rad, velocities 0; 200-cycle (4 s) training
     and 3000-cycle (60 s) test episodes; gamma 0.98 (as cartpole-regulator).
     """

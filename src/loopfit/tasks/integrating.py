@@ -1,10 +1,10 @@
-"""The integrating output as a wrapper any task can take (seed 002, case study II).
+"""The integrating output as a wrapper any task can take (Riedmiller et al. 2009, case study II).
 
-Instead of choosing the plant input u directly, the controller chooses an increment and the
-input is held between cycles: u_t = clip(u_{t-1} + delta_t, u_min, u_max). Seed 002's DC motor
-learns this way (delta U in {-0.3, -0.1, -0.01, 0, 0.01, 0.1, 0.3} V): a small action set then
-reaches fine input levels, and the learned input is smooth. The held input becomes part of the
-state (and of the observation), so the stored transitions stay Markov.
+Instead of choosing the plant input u directly, the controller chooses an increment and the input is
+held between cycles: u_t = clip(u_{t-1} + delta_t, u_min, u_max). The DC motor of Riedmiller et al.
+2009 learns this way (delta U in {-0.3, -0.1, -0.01, 0, 0.01, 0.1, 0.3} V): a small action set then
+reaches fine input levels, and the learned input is smooth. The held input becomes part of the state
+(and of the observation), so the stored transitions stay Markov.
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""Magnetic levitation task: seed 000's NFQCA set-point regulator for the ball."""
+"""Magnetic levitation task: the NFQCA set-point regulator for the ball of Riedmiller, Neural RL
+for Control (lecture slides)."""
 
 from __future__ import annotations
 
@@ -27,17 +28,18 @@ def _box(**bounds: tuple[float, float] | float) -> Box:
 def maglev_regulator() -> Task:
     """Bring the ball to the set-point d_d = d + e and hold it there (NoTG).
 
-    Seed 000 ("Magnetic Floating: learning task setup"): state (d, d_dot, I, e), voltage input,
-    tanh^2 cost on e with mu = 0.002 m and C = 0.01, NFQCA training in at most 400 episodes of
-    N = 160 cycles at dt = 0.004 s, so train_cycles = 160. The seed gives no start states,
-    voltage range or goal tolerance; our choices: starts d in [6, 8] mm at rest with I in
-    [0.9, 1.1] A (I_eq(7 mm) = 1.0 A) and e in [-2, 2] mm (set-points from 4 to 10 mm), the
-    same box for the test set; test episodes of 1000 cycles (4 s); goal abs(e) <= 0.5 mm; coil
-    voltage 0 to 24 V (input_bounds; 24 V drives at most 2.2 A, below the rig's 3 A), with
-    seven discrete levels 0, 4, ..., 24 V for discrete-action learners. Failure: the ball
-    touches the coil (d < 1 mm) or falls onto the post (d > 14 mm). gamma = 0.98: seed 000 notes
-    that the tanh^2 cost "might require slight discounting, since c = 0 only if y = y^d".
-    Hint states: the equilibria (e = 0, I = I_eq(d)) at set-points 4 to 10 mm.
+    The lecture slides ("Magnetic Floating: learning task setup"): state (d, d_dot, I, e),
+    voltage input, tanh^2 cost on e with mu = 0.002 m and C = 0.01, NFQCA training in at most
+    400 episodes of N = 160 cycles at dt = 0.004 s, so train_cycles = 160. The slides give no
+    start states, voltage range or goal tolerance; our choices: starts d in [6, 8] mm at rest
+    with I in [0.9, 1.1] A (I_eq(7 mm) = 1.0 A) and e in [-2, 2] mm (set-points from 4 to
+    10 mm), the same box for the test set; test episodes of 1000 cycles (4 s); goal
+    abs(e) <= 0.5 mm; coil voltage 0 to 24 V (input_bounds; 24 V drives at most 2.2 A, below the
+    rig's 3 A), with seven discrete levels 0, 4, ..., 24 V for discrete-action learners.
+    Failure: the ball touches the coil (d < 1 mm) or falls onto the post (d > 14 mm).
+    gamma = 0.98: the slides note that the tanh^2 cost "might require slight discounting, since
+    c = 0 only if y = y^d". Hint states: the equilibria (e = 0, I = I_eq(d)) at set-points 4 to
+    10 mm.
     """
     plant = Maglev()
     gaps = np.linspace(0.004, 0.010, 7)
@@ -48,7 +50,7 @@ def maglev_regulator() -> Task:
     starts = _box(d=(0.006, 0.008), d_dot=0.0, I=(0.9, 1.1), e=0.002)
     return Task(
         name="maglev-regulator",
-        description="seed 000 maglev: bring the ball to the set-point d_d and hold it (NoTG)",
+        description="lecture-slides maglev: bring the ball to the set-point d_d and hold it (NoTG)",
         plant=plant,
         actions=np.linspace(0.0, VOLTAGE_MAX_V, 7)[:, None],
         train_starts=starts,

@@ -1,4 +1,5 @@
-"""Making a task's observation Markov (seed 000, part III "practical issues"; NFQ2.0's lookback).
+"""Making a task's observation Markov (Riedmiller, Neural RL for Control (lecture slides), part
+III "practical issues"; NFQ2.0's lookback).
 
 A controller that sees only positions cannot tell a pole swinging up from one falling down; a
 plant with dead time or a slow actuator needs the inputs already on their way. The remedies
@@ -6,7 +7,7 @@ are built here as task transformations that keep every stored transition Markov:
 goes into the (plant) state, so learners, costs and datasets work on the result unchanged.
 
 * :func:`with_history` stacks the last ``k`` states' observations and the last ``j`` inputs
-  (NFQ2.0's lookback, seed 001's "previous input" of the quadrotor);
+  (NFQ2.0's lookback; the "previous input" of the quadrotor altitude thesis);
 * :func:`with_velocity_estimates` observes only chosen positions and their finite differences
   over a lag (velocity estimates when only positions are measured);
 * :func:`with_action_repeat` decides every ``k``-th cycle and holds the input in between;

@@ -1,4 +1,5 @@
-"""Mobile robot positioning task: seed 000's reach-and-keep-a-position example."""
+"""Mobile robot positioning task: the reach-and-keep-a-position example of Riedmiller, Neural RL
+for Control (lecture slides)."""
 
 from __future__ import annotations
 
@@ -28,7 +29,7 @@ def _observe(x: np.ndarray) -> np.ndarray:
 def mobile_robot_positioning() -> Task:
     """Drive to the target p_d = p + e, stop there and stay (NoTG, minimum time).
 
-    Seed 000: reach and keep a position fast without overshoot; state position error and
+    The lecture slides: reach and keep a position fast without overshoot; state position error and
     speed; drive back and forth at a few speeds. Our choices: commanded speeds -1, -0.2, 0,
     0.2, 1 m/s (fast and slow both ways and stop); goal abs(e) <= 2 cm and abs(v) <= 0.05 m/s
     (at rest on the target; an overshoot leaves the goal and costs time); starts at rest with
@@ -38,7 +39,7 @@ def mobile_robot_positioning() -> Task:
     starts = _box(p=1.0, v=0.0, e=2.0)
     return Task(
         name="mobile-robot-positioning",
-        description="seed 000 mobile robot: reach a position fast, stop and stay there (NoTG)",
+        description="lecture-slides mobile robot: reach a position fast, stop and stay (NoTG)",
         plant=MobileRobot(),
         actions=np.array(SPEEDS_M_S)[:, None],
         train_starts=starts,

@@ -33,7 +33,7 @@ P_MIN_M = -1.0
 V_MAX_M_S = 3.0
 """Failure above this speed (Ernst 2005 appendix C.2)."""
 P_GOAL_M = 0.7
-"""Goal: p >= 0.7 m (NFQ 2005; SPECS.md sect. 2)."""
+"""Goal: p >= 0.7 m (Riedmiller 2005; CLS^2 MountainCar)."""
 _NAMES = ("p", "v")
 
 
@@ -133,16 +133,15 @@ def _mountaincar(name: str, description: str, speed_limit: bool) -> Task:
 def mountaincar() -> Task:
     """Drive the car up to p >= 0.7 m in minimum time (TG); failure p < -1 m.
 
-    Riedmiller (2005) Table 2 (SPECS.md sect. 3.1): training and test starts p in (-1, 0.7) m,
+    Riedmiller 2005, Table 2: training and test starts p in (-1, 0.7) m,
     v = 0; training episodes of at most 50 cycles; 1000 test starts; minimum-time cost
     c_trans = 0.01 (0 in the goal), terminal at the goal with path cost 0; hint-to-goal states
     at the goal's edge (p, v) = (0.7, 0). Actions -4, +4 N.
 
-    Failure at p < -1 m follows CLS^2 (``pos_min``) and Ernst et al. (2005, appendix C.2); no
-    speed limit (SPECS.md names Ernst's abs(v) > 3 m/s as an option: ``mountaincar-speed-limit``
-    has it). No upper bound on p: the goal ends an episode before the car could pass it. The
-    test episode length is not stated in NFQ 2005: 300 cycles (15 s) here, about four times
-    what a bang-bang u = 4 sign(v) policy needs from the worst start (67 cycles).
+    Failure at p < -1 m follows CLS^2 (``pos_min``) and Ernst 2005 (appendix C.2); no speed
+    limit (Ernst 2005's abs(v) > 3 m/s is ``mountaincar-speed-limit``). No upper bound on p: the
+    goal ends an episode before the car could pass it. Test episodes: 300 cycles (15 s);
+    Riedmiller 2005 does not state their length (docs/design-notes.md).
     """
     return _mountaincar(
         "mountaincar",
@@ -156,9 +155,7 @@ def mountaincar_speed_limit() -> Task:
     """The mountain car with Ernst et al.'s (2005) speed limit: abs(v) > 3 m/s is a failure.
 
     As ``mountaincar`` otherwise; the goal is p >= 0.7 m with abs(v) <= 3 m/s, so goal and
-    failure never overlap. The limit is tight: a car that starts at rest at p = -1 and pushes
-    right passes the valley bottom at 2.98 m/s, and the bang-bang u = 4 sign(v) fails from 685
-    of the 1000 test starts.
+    failure never overlap (how tight the limit is: docs/design-notes.md).
     """
     return _mountaincar(
         "mountaincar-speed-limit",

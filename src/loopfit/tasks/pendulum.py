@@ -20,7 +20,7 @@ MAX_TORQUE_N_M = 2.0
 MAX_COST = float(np.pi**2 + 0.1 * 8.0**2 + 0.001 * MAX_TORQUE_N_M**2)
 """Largest Gymnasium cost, pi^2 + 0.1 * 8^2 + 0.001 * 2^2 = 16.2736044 (its docstring)."""
 GAMMA = 0.99
-"""Discount of both tasks (seed 001's DDPG on Pendulum; SPECS.md sect. 3.4)."""
+"""Discount of both tasks (the quadrotor altitude thesis's DDPG on Pendulum, sect. 3.4)."""
 _NAMES = ("theta", "theta_dot")
 
 
@@ -29,8 +29,9 @@ class PendulumCost:
     """Gymnasium's cost, c = scale * (wrap(theta)^2 + 0.1 theta_dot^2 + 0.001 u^2).
 
     Evaluated on the state in which the action is taken and on the input clipped to
-    +-``max_torque_n_m``, exactly as ``PendulumEnv.step`` computes ``-reward`` (seed 001 table
-    3.2). ``scale = 1 / MAX_COST`` maps it into [0, 1] for sigmoid-output Q networks.
+    +-``max_torque_n_m``, exactly as ``PendulumEnv.step`` computes ``-reward`` (the quadrotor
+    altitude thesis, table 3.2). ``scale = 1 / MAX_COST`` maps it into [0, 1] for sigmoid-output Q
+    networks.
     """
 
     scale: float = 1.0
@@ -128,7 +129,7 @@ def pendulum_swingup() -> Task:
     terminal; starts theta in [-pi, pi] rad, theta_dot in [-1, 1] rad/s, for training and test;
     observation (cos theta, sin theta, theta_dot). Discrete actions -2, 0, +2 N m (the extremes
     and zero; Gymnasium's action space is the continuous [-2, 2], the ``input_bounds``).
-    gamma 0.99 as seed 001 uses for DDPG on Pendulum (sect. 3.4 of SPECS.md); Gymnasium itself
+    gamma 0.99 as the quadrotor altitude thesis uses for DDPG on Pendulum; Gymnasium itself
     does not fix one. With gamma 1 and bootstrapping through truncation the values would grow
     without bound, since the cost is rarely exactly zero.
     """
@@ -145,7 +146,7 @@ def pendulum_swingup_nfq() -> Task:
 
     Each immediate cost then lies in [0, 0.01] (NFQ's c_trans scale) and every discounted
     return in [0, 1], below the failure target C- = 1 that a sigmoid-output Q network can
-    represent (SPECS.md sect. 1). Returns are those of ``pendulum-swingup`` times
+    represent (Riedmiller 2005). Returns are those of ``pendulum-swingup`` times
     (1 - 0.99) / 16.2736.
     """
     return _swingup(

@@ -49,11 +49,11 @@ PROFILE = TaskProfile(picture=draw_pole)
 def pole_balance() -> Task:
     """Keep the LP03 pole within 90 deg of upright under +-10 N input noise (avoidance).
 
-    Lagoudakis & Parr (2003, sect. 5.1) and Riedmiller (2005, sect. 3.1, Table 1; seed 000
-    "Pole (avoidance)"): failure when abs(theta) > pi/2 (terminal, cost C- = 1), zero cost
-    otherwise, gamma 0.95, actions -50, 0, +50 N with U[-10, 10] N added to the applied force
-    every cycle. Seed 000's slide names two actions (+-50 N); LP03 and SPECS.md sect. 2 use three,
-    as here.
+    Lagoudakis & Parr (2003, sect. 5.1) and Riedmiller (2005, sect. 3.1, Table 1; the lecture slides
+    of Riedmiller, Neural RL for Control, "Pole (avoidance)"): failure when abs(theta) > pi/2
+    (terminal, cost C- = 1), zero cost otherwise, gamma 0.95, actions -50, 0, +50 N with U[-10, 10]
+    N added to the applied force every cycle. The slide names two actions (+-50 N); LP03 and
+    Riedmiller 2005 use three, as here.
 
     Starts: theta and theta_dot drawn uniformly from [-0.2, 0.2] rad and rad/s, for training and
     test alike. LP03 says only "a randomly perturbed state very close to the equilibrium (0, 0)";

@@ -1,4 +1,5 @@
-"""Quadrotor altitude task: seed 001's set-point regulation of the hector quadrotor's altitude."""
+"""Quadrotor altitude tasks: set-point regulation of the hector quadrotor's altitude, after the
+quadrotor altitude thesis ("A reinforcement learning study for quadrotor altitude control")."""
 
 from __future__ import annotations
 
@@ -34,13 +35,13 @@ from loopfit.tasks.registry import register_task
 
 _NAMES = ("z_err", "z_dot", "omega", "z_d")
 HOVER_PWM = 121.0
-"""The pwm near which the quadrotor hovers ("A reinforcement learning study for quadrotor
-altitude control", specialization project thesis): v_g, the PID's feed-forward; the model's
-exact hover level is ``Quadrotor().hover()[1]`` = 121.11."""
+"""The pwm near which the quadrotor hovers (the quadrotor altitude thesis): v_g, the PID's
+feed-forward; the model's exact hover level is ``Quadrotor().hover()[1]`` = 121.11."""
 SET_POINT_M = 3.0
-"""Seed 001 sect. 4.3.1: z_d "was set to 3 in all cases"."""
+"""Altitude set-point z_d in m (the quadrotor altitude thesis, sect. 4.3.1: "set to 3 in all
+cases")."""
 PWM_OFFSETS = (-40.0, -10.0, -3.0, -1.0, 0.0, 1.0, 3.0, 10.0, 40.0)
-"""Discrete action set: pwm 121 (seed 001's hover level) plus these offsets.
+"""Discrete action set: pwm 121 (the thesis's hover level) plus these offsets, in pwm.
 
 Near hover one pwm step changes z_ddot by about 0.1 m/s^2: +-1 and +-3 hold the altitude,
 +-10 (about 1 m/s^2) and +-40 (about 4 m/s^2) move it.
@@ -53,7 +54,7 @@ def _box(**bounds: tuple[float, float] | float) -> Box:
 
 @dataclass(frozen=True)
 class AltitudeCost:
-    """Seed 001's rewards R1 to R4 (eqs. 4.11 to 4.14) as costs, c = (largest reward) - R.
+    """The quadrotor altitude thesis's rewards R1 to R4 (eqs. 4.11-4.14) as costs c = R_max - R.
 
     With z_err = z - z_d, v the pwm applied, v_g = ``hover_pwm``, v_max = ``pwm_max`` and
     dv = v - v_prev (the previous pwm, state column ``prev_pwm_index``; R3 and R4 only):
@@ -67,12 +68,13 @@ class AltitudeCost:
       (The thesis prints the condition as sgn(z_dot) != sgn(z_dot); the text around it says
       "velocity in the direction of the desired altitude", which is what we implement.)
 
-    Constants: K_z = 1e-2 (seed 001), K_v = K_dv = 1e-3 (SPECS.md 3.4), K_zdot = 1e-2 ("as
+    Constants (all from the thesis): K_z = 1e-2, K_v = K_dv = 1e-3, K_zdot = 1e-2 ("as
     before"). Every cost lies in [0, 0.012), so sums over an episode fit sigmoid Q outputs.
     Over a fixed-length episode minimising the summed cost is maximising the summed reward;
-    where an episode ends early by failure the two differ: the seed's agent loses the rewards it
-    would still have collected, here failure carries the terminal cost C- = 1. The cost belongs
-    to the state in which the action is taken (seed 000's convention).
+    where an episode ends early by failure the two differ: the thesis's agent loses the rewards
+    it would still have collected, here failure carries the terminal cost C- = 1. The cost
+    belongs to the state in which the action is taken (the convention of Riedmiller, Neural RL
+    for Control (lecture slides)).
     """
 
     k_z: float = 1e-2
@@ -128,7 +130,7 @@ class AltitudeCost:
 
 @dataclass(frozen=True)
 class AltitudeObservation:
-    """Seed 001's observation without the previous input: (z_err, z_dot, z_ddot).
+    """The quadrotor altitude thesis's observation less the previous input: (z_err, z_dot, z_ddot).
 
     z_ddot is the plant's vertical acceleration at the state (it depends on rotor speed and
     climb rate only, not on the input about to be applied).
@@ -203,10 +205,10 @@ def draw_quadrotor(f: Frame) -> None:
 
 
 ALTITUDE_PID = PIDPreset(
-    # "A reinforcement learning study for quadrotor altitude control" (specialization project
-    # thesis), sect. 4.3.2: one PID on the altitude error, integrator clamped at 0.5, the hover
-    # input as feed-forward, an 8-bit pwm output. Observation column 0 is z_err = z - z_d, so
-    # the set-point of the error is 0. Genes are scaled to pwm per metre (and per m s, m/s).
+    # the quadrotor altitude thesis, sect. 4.3.2: one PID on the altitude error, integrator clamped
+    # at 0.5, the hover input as feed-forward, an 8-bit pwm output. Observation column 0 is
+    # z_err = z - z_d, so the set-point of the error is 0. Genes are scaled to pwm per metre (and
+    # per m s, m/s).
     PIDStructure(
         (PIDChannel(0, setpoint=0.0, windup=0.5),),
         bias=HOVER_PWM,
@@ -225,19 +227,19 @@ the held pwm to the PID's pwm, at most the largest increment per cycle."""
 
 @register_task("quadrotor-altitude")
 def quadrotor_altitude() -> Task:
-    """Hold the hector quadrotor at z_d = 3 m from up to 2 m away (seed 001 sect. 4.3.1, NoTG).
+    """Hold the hector quadrotor at z_d = 3 m from up to 2 m away (NoTG).
 
-    Seed 001 table 4.1: training starts z in [1, 5] m (z_err in [-2, 2]), z_dot in [-2, 2] m/s;
-    episodes of 500 cycles (5 s at 100 Hz); the episode ends (failure here) when
-    abs(z_err) > 2 m. Test: the seed's three evaluation cases z_err(0) in {-1, 0, +1} m at
-    rest, 500 cycles. The rotors start at hover speed (the seed's Gazebo reset starts them at
-    rest with zero voltage and reports z_ddot = 0; at hover speed the reported z_ddot = 0 is
-    the physical one). Cost: seed 001's R1 with K_z = 1e-2 as a cost (:class:`AltitudeCost`).
-    gamma 0.99999 as the seed's DDPG. Goal (for statistics; the cost does not use it):
-    abs(z_err) <= 0.05 m. Actions: pwm 121 + {0, +-1, +-3, +-10, +-40} (the seed's agent
-    chooses any integer pwm in [0, 255]; ``input_bounds`` is that range for continuous
-    controllers). The seed's observation also holds the previous input u; add it with a
-    history wrapper.
+    Source: the quadrotor altitude thesis, sect. 4.3.1 and table 4.1. Training starts z in [1, 5] m
+    (z_err in [-2, 2]), z_dot in [-2, 2] m/s; episodes of 500 cycles (5 s at 100 Hz); the episode
+    ends (failure here) when abs(z_err) > 2 m. Test: the thesis's three evaluation cases z_err(0) in
+    {-1, 0, +1} m at rest, 500 cycles. The rotors start at hover speed (the thesis's Gazebo reset
+    starts them at rest with zero voltage and reports z_ddot = 0; at hover speed the reported
+    z_ddot = 0 is the physical one). Cost: the thesis's R1 with K_z = 1e-2 as a cost
+    (:class:`AltitudeCost`). gamma 0.99999 as the thesis's DDPG. Goal (for statistics; the cost does
+    not use it): abs(z_err) <= 0.05 m. Actions: pwm 121 + {0, +-1, +-3, +-10, +-40} (the thesis's
+    agent chooses any integer pwm in [0, 255]; ``input_bounds`` is that range for continuous
+    controllers). The thesis's observation also holds the previous input u; add it with a history
+    wrapper.
     """
     plant = Quadrotor()
     omega_hover, _ = plant.hover()
@@ -245,7 +247,7 @@ def quadrotor_altitude() -> Task:
     tests = np.array([[z, 0.0, omega_hover, SET_POINT_M] for z in (-1.0, 0.0, 1.0)])
     return Task(
         name="quadrotor-altitude",
-        description="seed 001: hold a quadrotor at z_d = 3 m with one pwm for all four motors",
+        description="quadrotor altitude thesis: hold z_d = 3 m, one pwm for all four motors (NoTG)",
         plant=plant,
         actions=actions,
         train_starts=_box(
@@ -272,18 +274,18 @@ def quadrotor_altitude() -> Task:
 
 @register_task("quadrotor-altitude-lookback")
 def quadrotor_altitude_lookback() -> Task:
-    """``quadrotor-altitude`` observing seed 001's full state (z_err, z_dot, z_ddot, u_{t-1}).
+    """``quadrotor-altitude`` observing the thesis's full state (z_err, z_dot, z_ddot, u_{t-1}).
 
-    Seed 001 (sect. 4.2) gives the controller the previous pwm input beside the altitude error,
-    velocity and acceleration; :func:`loopfit.tasks.markov.with_history` keeps that input in the
-    state (a fifth variable ``pwm_prev1``, 0 at the start) so the stored transitions stay
-    Markov.
+    The quadrotor altitude thesis (sect. 4.2) gives the controller the previous pwm input beside the
+    altitude error, velocity and acceleration; :func:`loopfit.tasks.markov.with_history` keeps that
+    input in the state (a fifth variable ``pwm_prev1``, 0 at the start) so the stored transitions
+    stay Markov.
     """
     task = with_history(quadrotor_altitude(), lags=0, input_lags=1)
     return dataclasses.replace(
         task,
         name="quadrotor-altitude-lookback",
-        description="seed 001 quadrotor altitude observing (z_err, z_dot, z_ddot, previous pwm)",
+        description="quadrotor altitude observing (z_err, z_dot, z_ddot, previous pwm) (thesis)",
     )
 
 
@@ -291,7 +293,7 @@ def _with_reward(task: Task, reward: int, prev_pwm_index: int | None = None) -> 
     return dataclasses.replace(
         task,
         name=f"quadrotor-altitude-r{reward}",
-        description=f"seed 001 quadrotor altitude with reward R{reward} as a cost",
+        description=f"quadrotor altitude with the thesis's reward R{reward} as a cost",
         cost=AltitudeCost(reward=reward, prev_pwm_index=prev_pwm_index),
         profile=dataclasses.replace(task.profile, pid=None),  # gains recorded for R1's task
     )
@@ -299,32 +301,32 @@ def _with_reward(task: Task, reward: int, prev_pwm_index: int | None = None) -> 
 
 @register_task("quadrotor-altitude-r2")
 def quadrotor_altitude_r2() -> Task:
-    """``quadrotor-altitude`` with seed 001's R2 (eq. 4.12): R1 minus a penalty on the pwm's
-    distance from hover. Observation (z_err, z_dot, z_ddot), as the seed's R2 agent."""
+    """``quadrotor-altitude`` with the thesis's R2 (eq. 4.12): R1 minus a penalty on the pwm's
+    distance from hover. Observation (z_err, z_dot, z_ddot), as the thesis's R2 agent."""
     return _with_reward(quadrotor_altitude(), 2)
 
 
 @register_task("quadrotor-altitude-r3")
 def quadrotor_altitude_r3() -> Task:
-    """``quadrotor-altitude-lookback`` with seed 001's R3 (eq. 4.13): R2 minus a penalty on the
+    """``quadrotor-altitude-lookback`` with the thesis's R3 (eq. 4.13): R2 minus a penalty on the
     change of the pwm; the previous pwm is the state's ``pwm_prev1`` (0 at the start, as in
-    the seed, whose reset could not set it)."""
+    the thesis, whose reset could not set it)."""
     task = quadrotor_altitude_lookback()
     return _with_reward(task, 3, task.plant.state_index("pwm_prev1"))
 
 
 @register_task("quadrotor-altitude-r4")
 def quadrotor_altitude_r4() -> Task:
-    """``quadrotor-altitude-lookback`` with seed 001's R4 (eq. 4.14): a reward for velocity
+    """``quadrotor-altitude-lookback`` with the thesis's R4 (eq. 4.14): a reward for velocity
     towards the set-point (or below 0.02 m/s) minus the pwm-change penalty."""
     task = quadrotor_altitude_lookback()
     return _with_reward(task, 4, task.plant.state_index("pwm_prev1"))
 
 
 PWM_INCREMENTS = (-10.0, -3.0, -1.0, 0.0, 1.0, 3.0, 10.0)
-"""Actions of ``quadrotor-altitude-delta``: pwm changes per 10 ms cycle (seed 002's integrating
-output, case study II, applied to the quadrotor): +-1 trims the hover, +-10 (1,000 pwm/s) crosses
-the pwm range in a quarter of a second."""
+"""Actions of ``quadrotor-altitude-delta``: pwm changes per 10 ms cycle (the integrating output of
+Riedmiller et al. 2009, case study II, applied to the quadrotor): +-1 trims the hover, +-10 (1,000
+pwm/s) crosses the pwm range in a quarter of a second."""
 
 
 @register_task("quadrotor-altitude-delta")
@@ -334,12 +336,8 @@ def quadrotor_altitude_delta() -> Task:
     The controller chooses a change of the pwm each cycle (:data:`PWM_INCREMENTS`, or any
     change in [-10, 10] for continuous learners) and the pwm is held between cycles, clipped to
     0..255 (:func:`loopfit.tasks.integrating.with_integrating_input`); the held pwm joins the
-    state and the observation as ``pwm_held``. Why: with the pwm itself as the action, one
-    cycle's choice moves the quadrotor little; an increment persists, so its effect on the cost
-    is some fifty times larger, and the held pwm integrates the error as a PI's integral does.
-    (What stopped NFQ on ``quadrotor-altitude`` turned out to be a collapse of its per-action
-    outputs, docs/benchmarks.md; with the state-action network it flies this task.)
-    Training episodes start with the pwm in [111, 131]; seed 001's three test cases start at
+    state and the observation as ``pwm_held`` (why: docs/design-notes.md).
+    Training episodes start with the pwm in [111, 131]; the thesis's three test cases start at
     the hover pwm 121. Cost R1 of the base state (:class:`AltitudeCost`).
     """
 
@@ -353,25 +351,23 @@ def quadrotor_altitude_delta() -> Task:
 
 ALTITUDE_TOLERANCE_M = 0.3
 """``quadrotor-altitude-delta-tanh2``: the tanh^2 cost reaches 95 % of its scale 0.01 at this
-altitude error. Pilots (NFQCA, seed 0, 100 episodes): at 0.1 m the policy hovered 1.2-1.4 m
-below the set-point; at 0.3 m it reached the 0.05 m band in all three cases."""
+altitude error, in m (the pilots behind it: docs/design-notes.md)."""
 INCREMENT_PENALTY = 1e-3
 """Weight of the increment penalty INCREMENT_PENALTY (delta pwm / 10)^2 of
-``quadrotor-altitude-delta-tanh2`` (seed 001's R3 penalises the input change the same way).
-Pilot: at 5e-3 the pwm moved less (total variation 195-502 pwm) and the quadrotor hovered
-0.83 m low."""
+``quadrotor-altitude-delta-tanh2`` (the thesis's R3 penalises the input change the same way;
+the pilots behind the value: docs/design-notes.md)."""
 
 
 @register_task("quadrotor-altitude-delta-tanh2")
 def quadrotor_altitude_delta_tanh2() -> Task:
-    """``quadrotor-altitude-delta`` with seed 000's tanh^2 cost and an increment penalty.
+    """``quadrotor-altitude-delta`` with a tanh^2 cost and an increment penalty.
 
     c = 0.01 tanh^2(abs(z_err) w) + INCREMENT_PENALTY (delta pwm / 10)^2, w set so that the
     first term reaches 95 % of 0.01 at abs(z_err) = :data:`ALTITUDE_TOLERANCE_M`
-    (:class:`~loopfit.tasks.costs.Tanh2Cost`, SPECS.md sect. 1): unlike R1's
-    K_z (1 - exp(-abs(z_err))), which is nearly linear near the set-point, the tanh^2 cost
-    rises steeply within the tolerance, and the penalty on the increment discourages the
-    bang-bang pwm of the learners on ``quadrotor-altitude-delta`` (docs/benchmarks.md).
+    (:class:`~loopfit.tasks.costs.Tanh2Cost`, the cost of Riedmiller, Neural RL for Control
+    (lecture slides)): unlike R1's K_z (1 - exp(-abs(z_err))), which is nearly linear near the
+    set-point, the tanh^2 cost rises steeply within the tolerance, and the penalty on the
+    increment discourages a bang-bang pwm (docs/design-notes.md).
     """
 
     task = quadrotor_altitude_delta()
@@ -395,10 +391,7 @@ HOLDING_TOLERANCE_M = 0.05
 at this altitude error (the 0.05 m goal band of the test cases)."""
 INCREMENT_L1_PENALTY = 1e-4
 """Cost per pwm of increment of ``quadrotor-altitude-delta-precise`` (an L1 penalty: the pwm's
-total variation per cycle times this). Pilots (NFQ, seed 0, 100 episodes, docs/benchmarks.md):
-with the quadratic penalty of ``quadrotor-altitude-delta-tanh2`` the policy held the altitude
-to 0.5 mm by a +3, +3, +3, -10 sawtooth of the pwm (total variation about 2,400 per case);
-at 1e-4 per pwm the pwm rests at the set-point; 3e-5 and 3e-4 did worse."""
+total variation per cycle times this; the pilots behind the value: docs/design-notes.md)."""
 
 
 @register_task("quadrotor-altitude-delta-precise")
@@ -410,9 +403,7 @@ def quadrotor_altitude_delta_precise() -> Task:
     abs(delta pwm), with w_1, w_2 set so that the terms reach 95 % of 0.01 at
     :data:`ALTITUDE_TOLERANCE_M` (0.3 m) and :data:`HOLDING_TOLERANCE_M` (0.05 m). The broad
     term draws the quadrotor in from a metre away; the narrow one makes a centimetre of offset
-    costly. On ``quadrotor-altitude-delta-tanh2`` (the broad term alone) every NFQ policy
-    stopped 2-4 cm off the set-point, where the advantage of one more increment was too small
-    for the fitted Q to resolve. The L1 penalty charges every unit of pwm movement alike
+    costly (docs/design-notes.md). The L1 penalty charges every unit of pwm movement alike
     (:class:`~loopfit.tasks.costs.AbsoluteInputCost`).
     """
 
