@@ -9,10 +9,10 @@ the observation) and control period dt:
     u(t)     = bias + sum_j (kp_j e_j(t) + ki_j I_j(t) + kd_j D_j(t))
     u(t)     = quantise(clip(u(t), u_min, u_max))
 
-The derivative is zero in an episode's first cycle. One channel is the classic PID (seed 001
-sect. 4.3: the quadrotor's altitude PID with the integrator clamped at 0.5 and the hover input
-v_g as feed-forward bias); several channels give PID-style state feedback such as a PD on the
-pole angle plus a PD on the cart position.
+The derivative is zero in an episode's first cycle. One channel is the classic PID (the quadrotor
+altitude thesis, sect. 4.3: the altitude PID with the integrator clamped at 0.5 and the hover input
+v_g as feed-forward bias); several channels give PID-style state feedback such as a PD on the pole
+angle plus a PD on the cart position.
 
 Gains may be given per episode (arrays of shape (B,) per gain), so a whole population of gain
 sets is evaluated in one batched closed-loop run (see :mod:`loopfit.learn.pid_tuning`).
@@ -44,7 +44,7 @@ class PID(Controller):
     dt_s
         Control period [s].
     bias
-        Feed-forward input added to the PID output (seed 001's hover pwm v_g).
+        Feed-forward input added to the PID output (the quadrotor altitude thesis's hover pwm v_g).
     u_min, u_max
         Output limits.
     quantum
