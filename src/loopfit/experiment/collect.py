@@ -1,12 +1,12 @@
-"""Collecting a dataset without learning: the first half of offline learning (seed 002).
+"""Collecting a dataset without learning: the first half of offline learning.
 
-Seed 002's DC motor controller was learned from 50 episodes of 150 cycles of purely random
-control signals, collected before any learning and fitted offline afterwards (sect. 5.4).
-:func:`collect` does the collecting: ``episodes`` training episodes of a task under a fixed
-controller (uniformly random actions by default, or a designed or learned one, optionally
-epsilon-greedy), stored as ``transitions.parquet`` for ``loopfit learn TASK --data DIR``.
-The episodes are appended in chunks, atomically, so an interrupted collection keeps the
-chunks it finished; ``collection.json`` says what was collected, how and how much.
+The DC motor controller of Riedmiller et al. 2009 was learned from 50 episodes of 150 cycles of
+purely random control signals, collected before any learning and fitted offline afterwards
+(sect. 5.4). :func:`collect` does the collecting: ``episodes`` training episodes of a task under
+a fixed controller (uniformly random actions by default, or a designed or learned one, optionally
+epsilon-greedy), stored as ``transitions.parquet`` for ``loopfit learn TASK --data DIR``. The
+episodes are appended in chunks, atomically, so an interrupted collection keeps the chunks it
+finished; ``collection.json`` says what was collected, how and how much.
 
 Randomness follows the learning run's convention: episode k's start state is drawn from
 ``default_rng([seed, k])``, and a chunk's random actions and noise from its first episode's

@@ -4,7 +4,7 @@ Controllers are named by a spec string (:mod:`loopfit.experiment.controllers`), 
 designed ones take part alike:
 
 * ``lqr``: the task's LQR (its profile's weights, or the maglev's scheduled LQR), saturated;
-* ``linear``: the NFQ 2005 linear cart-pole controller (tasks whose profile lists it);
+* ``linear``: the linear cart-pole controller of Riedmiller 2005 (tasks whose profile lists it);
 * ``analytic``: the task's analytical nonlinear controller (the CSTR's);
 * ``pid``: the task's recorded PID preset (``loopfit.control.presets``), ``pid:FILE.json`` a
   PID saved by :func:`loopfit.control.presets.save_pid`;

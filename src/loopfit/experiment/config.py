@@ -20,11 +20,12 @@ from loopfit.tasks.registry import make_task
 
 @dataclass(frozen=True)
 class LearnConfig:
-    """One learning run with iterative collection (NFQ 2005, seed 002 sect. 3.2).
+    """One learning run with iterative collection.
 
-    After each round of ``episodes_per_round`` training episodes (1: NFQ 2005's iterative
-    greedy collection), ``iterations_per_episode`` learner iterations run on all transitions
-    so far, then the greedy policy is evaluated on the task's test set.
+    The loop of Riedmiller 2005 and Riedmiller et al. 2009, sect. 3.2: after each round of
+    ``episodes_per_round`` training episodes (1: Riedmiller 2005's iterative greedy collection),
+    ``iterations_per_episode`` learner iterations run on all transitions so far, then the greedy
+    policy is evaluated on the task's test set.
 
     learner
         ``nfq`` (default), ``nfqca`` (continuous actions), ``nfvi`` (fitted value iteration with
@@ -56,29 +57,30 @@ class LearnConfig:
         action for the discrete learners, the standard deviation of the Gaussian noise on the
         policy output as a fraction of half the input range for NFQCA.
     episodes_per_round, greedy_per_round
-        Batch sampling (seed 002 case study III): collect ``episodes_per_round`` episodes with
-        the same policy before relearning, the first ``greedy_per_round`` of them greedily (for
-        judging the policy) and the rest with exploration ``epsilon`` (for diversity).
+        Batch sampling (Riedmiller et al. 2009, case study III): collect ``episodes_per_round``
+        episodes with the same policy before relearning, the first ``greedy_per_round`` of them
+        greedily (for judging the policy) and the rest with exploration ``epsilon`` (for diversity).
     growing_starts, growing_starts_from
-        Growing start-state sets (seed 000): over the first ``growing_starts`` episodes the
-        training start box grows linearly from the fraction ``growing_starts_from`` of its size
-        around the goal centre (the box centre when the goal lies outside it) to the full box.
+        Growing start-state sets (Riedmiller, Neural RL for Control (lecture slides)): over the
+        first ``growing_starts`` episodes the training start box grows linearly from the fraction
+        ``growing_starts_from`` of its size around the goal centre (the box centre when the goal
+        lies outside it) to the full box.
     evaluate_every
-        Evaluate the greedy policy after every n-th episode (1: the paper's protocol).
+        Evaluate the greedy policy after every n-th episode (1: the protocol of Riedmiller 2005).
     gamma
         Discount factor; ``None`` keeps the task's own.
     train_cycles
-        Length of a training episode in control cycles; ``None`` keeps the task's own. Seed
-        000 chooses it per task (N); longer episodes show slow drifts that short ones end
+        Length of a training episode in control cycles; ``None`` keeps the task's own. The
+        lecture slides choose it per task (N); longer episodes show slow drifts that short ones end
         before. The test set's length (``test_cycles``) is never changed.
     prior, prior_episodes
-        Collect the first ``prior_episodes`` episodes with a designed controller instead of
-        the greedy policy (seed 000: "from a prior controller"); ``prior`` is a controller spec
-        of ``loopfit compare`` (``lqr``, ``pid``, ``pid:FILE.json``, ``run:DIR``), mapped onto
+        Collect the first ``prior_episodes`` episodes with a designed controller instead of the
+        greedy policy (the lecture slides: "from a prior controller"); ``prior`` is a controller
+        spec of ``loopfit compare`` (``lqr``, ``pid``, ``pid:FILE.json``, ``run:DIR``), mapped onto
         the task's action set.
     initial_data
         Stored transitions (a .parquet or a run folder) to start from, relabelled for this
-        task (seed 000: swing-up data reused for balancing); new episodes follow them.
+        task (the lecture slides: swing-up data reused for balancing); new episodes follow them.
     stop_eval_on_failure
         Stop a test-set evaluation at its first failure: a policy that fails once cannot
         succeed, so its remaining cycles are not run (its figures are then marked incomplete).

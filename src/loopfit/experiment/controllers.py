@@ -1,4 +1,4 @@
-"""Controller specs: a designed or learned controller named by a short string.
+"""Controller spec strings: a designed or learned controller named by a short string.
 
 The command line (``loopfit compare``, ``loopfit collect``, ``loopfit learn --prior``) and the
 configurations name controllers by these strings, parsed here, in one place:
@@ -22,10 +22,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 SPECS_HELP = "lqr, linear, analytic, pid, pid:FILE.json, run:DIR[:best|latest]"
-"""The specs of designed and learned controllers, as the error messages list them."""
+"""The spec strings of designed and learned controllers, as the error messages list them."""
 
 COLLECTION_SPECS_HELP = f"random, uniform, {SPECS_HELP}"
-"""The specs a collection of data takes."""
+"""The spec strings a collection of data takes (:func:`loopfit.experiment.collect.collect`)."""
 
 _PLAIN = ("lqr", "linear", "analytic")
 _COLLECTION = ("random", "uniform")

@@ -1,6 +1,7 @@
-"""Offline learning: a batch learner (NFQ by default) from stored transitions (seed 002).
+"""Offline learning: a batch learner (NFQ by default) from stored transitions.
 
-The plant is not touched while learning (a model-based learner still asks its model).
+The plant is not touched while learning (a model-based learner still asks its model), as for the
+DC motor controller of Riedmiller et al. 2009 (sect. 5.4), fitted to data collected beforehand.
 
 ``learn_offline`` reads a ``transitions.parquet`` (or a run directory holding one), relabels it
 with the task's costs and flags (:func:`loopfit.data.relabel`), runs learner iterations on it and
@@ -13,8 +14,7 @@ without it: the policies of a few candidate iterations are kept (and stored, und
 ``candidates/``), Fitted Q Evaluation (:mod:`loopfit.learn.fqe`) estimates each one's path
 cost from the same transitions, and the cheapest estimate becomes the run's best policy. That
 policy alone is then tested once on the task's test set, as a check that the choice did not
-use; on the DC motor benchmark FQE never chose a policy that had fallen back but rarely the
-best-tested one (docs/benchmarks.md).
+use (how well FQE chooses: docs/design-notes.md).
 """
 
 from __future__ import annotations
