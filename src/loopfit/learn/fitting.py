@@ -1,13 +1,11 @@
 """Batch supervised fitting shared by every batch RL variant: full-batch Rprop.
 
-The third module of seed 002's fig. 2 ("batch supervised learning"). Rprop (Riedmiller & Braun
-1993) through ``torch.optim.Rprop`` with the CLS^2 n++ settings (SPECS.md sect. 1): initial step
-0.1, eta+ 1.2, eta- 0.5, step bounds [1e-6, 50], no weight backtracking.
+The third module of Riedmiller et al. 2009, fig. 2 ("batch supervised learning"). Rprop
+(Riedmiller & Braun 1993) through ``torch.optim.Rprop`` with the settings of the CLS^2 n++
+library: initial step 0.1, eta+ 1.2, eta- 0.5, step bounds [1e-6, 50], no weight backtracking.
 
 The gradient of the summed squared error is computed by hand in a (features, patterns) layout
-over the flat parameter vector of :class:`~loopfit.learn.network.MLP`: for the tiny NFQ networks
-this is about 2.5x faster than autograd over ``nn.Linear`` modules, because per-epoch cost is
-dominated by the number of kernel launches, not by arithmetic (see docs/benchmarks.md).
+over the flat parameter vector of :class:`~loopfit.learn.network.MLP` (why: docs/design-notes.md).
 """
 
 from __future__ import annotations
@@ -23,7 +21,7 @@ from loopfit.progress import track
 
 @dataclass(frozen=True)
 class RpropConfig:
-    """Full-batch Rprop settings; defaults are CLS^2's n++ (SPECS.md sect. 1).
+    """Full-batch Rprop settings; the defaults are those of the CLS^2 n++ library.
 
     ``weight_decay`` adds an L2 penalty ``weight_decay / 2 * |w|^2`` to the mean of the half
     squared errors (so its strength does not depend on the number of patterns); 0: off.
