@@ -33,16 +33,11 @@ def test_every_picture_docs_reports_md_shows_exists():
 
 
 def test_benchmark_tables_match_the_stored_results():
-    from loopfit.bench.tables import blocks, update
+    """Every generated table of every docs page (results page and notebook) is current."""
+    from loopfit.bench.tables import blocks, documents, update
 
-    doc = ROOT / "docs/benchmarks.md"
-    assert len(blocks(doc.read_text())) >= 10
-    import os
-
-    here = os.getcwd()
-    os.chdir(ROOT)  # the scripts are found under the working folder
-    try:
-        stale = update(doc, ROOT, check=True)
-    finally:
-        os.chdir(here)
-    assert not stale, "docs/benchmarks.md is stale: run loopfit bench report"
+    pages = documents(ROOT / "docs")
+    assert {p.name for p in pages} >= {"benchmarks.md", "notebook.md"}
+    assert len(blocks((ROOT / "docs/benchmarks.md").read_text())) >= 10
+    stale = [p.name for p in pages if update(p, ROOT, check=True)]
+    assert not stale, f"stale tables in {stale}: run loopfit bench report"
