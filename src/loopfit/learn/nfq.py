@@ -18,7 +18,7 @@ learning, ensembles, restarts, the path-cost bound).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -33,7 +33,13 @@ from loopfit.learn.base import (
     epsilon_greedy,
     hint_patterns,
 )
-from loopfit.learn.fitting import AdamConfig, AdamFitter, RpropConfig, RpropFitter
+from loopfit.learn.fitting import (
+    AdamConfig,
+    AdamFitter,
+    FitResult,
+    RpropConfig,
+    RpropFitter,
+)
 from loopfit.learn.network import MLP, MLPSpec, activate_
 from loopfit.learn.returns import path_cost_bounds
 from loopfit.tasks.base import Task
@@ -175,6 +181,29 @@ class PatternSet:
     targets: np.ndarray
 
 
+@dataclass(frozen=True)
+class FitJob:
+    """What one NFQ iteration fits (:meth:`NFQ.patterns`): every network of :attr:`nets` to
+    the same pattern set. ``candidates`` holds, per network of the learner (``q``, then the
+    ensemble's members), the networks fitted for it: itself, or one per restart."""
+
+    patterns: PatternSet
+    candidates: list[list[MLP]]
+
+    @property
+    def nets(self) -> list[MLP]:
+        """The networks to fit, in order (fitted in place)."""
+        return [net for group in self.candidates for net in group]
+
+    @property
+    def inputs(self) -> np.ndarray:
+        return self.patterns.inputs
+
+    @property
+    def targets(self) -> np.ndarray:
+        return self.patterns.targets
+
+
 class NFQ(BatchLearner):
     """NFQ on a task with a discrete action set; the Q network takes (observation, action)."""
 
@@ -291,41 +320,79 @@ class NFQ(BatchLearner):
     # -- learning -------------------------------------------------------------------------
     def iterate(self, transitions: Transitions, n: int = 1) -> float:
         """Run ``n`` NFQ iterations on ``transitions``; returns the last iteration's final MSE
-        (the mean over an ensemble's fits)."""
-        if len(transitions) == 0:
-            raise ValueError("NFQ needs at least one transition")
+        (the mean over an ensemble's fits). Each is :meth:`patterns`, the fits of the job's
+        networks one by one, then :meth:`fitted`."""
         mse = float("nan")
         for _ in range(n):
-            patterns = self.pattern_set(transitions)
-            if self.config.double_q:
-                self.previous_nets = [net.copy() for net in (self.net, *self.members)]
-            if self.earlier_nets:  # fitted (or loaded) before: the current fit becomes earlier
-                keep = self.config.average - 2
-                self.earlier_nets = [self.net.copy(), *self.earlier_nets[:keep]]
-            mse = float(np.mean([self._fit(net, patterns) for net in (self.net, *self.members)]))
-            if not self.earlier_nets:  # the first fit stands in for the earlier ones
-                self.earlier_nets = [self.net.copy() for _ in range(self.config.average - 1)]
-            self.iterations += 1
+            job = self.patterns(transitions)
+            results = [self.fitter.fit(net, job.inputs, job.targets) for net in job.nets]
+            mse = self.fitted(job, results)
         return mse
+
+    def patterns(self, transitions: Transitions) -> FitJob:
+        """The first half of an NFQ iteration: the pattern set under the current network(s)
+        and the networks to fit to it (:class:`FitJob`), ready for the fitter.
+
+        The job's networks can be fitted by anyone (one by one, or with other learners'
+        networks in one batched fit, :mod:`loopfit.experiment.lockstep`), in the job's order
+        for a fitter with state (Adam's shuffling); :meth:`fitted` takes the results.
+        """
+        if len(transitions) == 0:
+            raise ValueError("NFQ needs at least one transition")
+        patterns = self.pattern_set(transitions)
+        if self.config.double_q:
+            self.previous_nets = [net.copy() for net in (self.net, *self.members)]
+        if self.earlier_nets:  # fitted (or loaded) before: the current fit becomes earlier
+            keep = self.config.average - 2
+            self.earlier_nets = [self.net.copy(), *self.earlier_nets[:keep]]
+        candidates = [self._candidates(net, patterns) for net in (self.net, *self.members)]
+        return FitJob(patterns, candidates)
+
+    def fitted(self, job: FitJob, results: Sequence[FitResult]) -> float:
+        """The second half of an NFQ iteration: take the fits of ``job.nets`` (``results``, in
+        that order), keeping each network's least-MSE restart; returns the mean final MSE."""
+        if len(results) != len(job.nets):
+            raise ValueError(f"{len(job.nets)} networks were to be fitted, got {len(results)}")
+        mses, k = [], 0
+        for net, candidates in zip((self.net, *self.members), job.candidates, strict=True):
+            mses.append(self._keep_best(net, candidates, results[k : k + len(candidates)]))
+            k += len(candidates)
+        if not self.earlier_nets:  # the first fit stands in for the earlier ones
+            self.earlier_nets = [self.net.copy() for _ in range(self.config.average - 1)]
+        self.iterations += 1
+        return float(np.mean(mses))
 
     def _fit(self, net: MLP, patterns: PatternSet) -> float:
         """Fit one network to the pattern set (from fresh weights with ``reinitialise``): the
         least-MSE of :attr:`NFQConfig.restarts` fits; returns its final MSE."""
+        candidates = self._candidates(net, patterns)
+        results = [self.fitter.fit(c, patterns.inputs, patterns.targets) for c in candidates]
+        return self._keep_best(net, candidates, results)
+
+    def _candidates(self, net: MLP, patterns: PatternSet) -> list[MLP]:
+        """The networks to fit in place of ``net``: ``net`` itself, or one fresh copy per
+        restart (:attr:`NFQConfig.restarts`), each with the pattern set's input scaling (and
+        fresh weights with ``reinitialise``, drawn in restart order)."""
         mean, std = patterns.inputs.mean(0), patterns.inputs.std(0)  # once for every restart
-        best: MLP | None = None
-        best_mse = float("inf")
-        for _ in range(self.config.restarts):
+        restarts = self.config.restarts
+        candidates = [net] if restarts == 1 else [net.copy() for _ in range(restarts)]
+        for candidate in candidates:
             if self.config.reinitialise:
-                net.reset_parameters(self.generator)
-            net.set_input_scaling(mean, std, keep_function=not self.config.reinitialise)
-            mse = self.fitter.fit(net, patterns.inputs, patterns.targets).final_mse
-            if self.config.restarts == 1:
-                return mse
-            if best is None or mse < best_mse:
-                best, best_mse = net.copy(), mse
-        assert best is not None
-        net.assign(best)
-        return best_mse
+                candidate.reset_parameters(self.generator)
+            candidate.set_input_scaling(mean, std, keep_function=not self.config.reinitialise)
+        return candidates
+
+    @staticmethod
+    def _keep_best(net: MLP, candidates: list[MLP], results: Sequence[FitResult]) -> float:
+        """Make ``net`` the candidate fit with the least final MSE (the first of equals);
+        returns that MSE."""
+        best = 0
+        for k, result in enumerate(results):
+            if result.final_mse < results[best].final_mse:
+                best = k
+        if candidates[best] is not net:
+            net.assign(candidates[best])
+        return results[best].final_mse
 
     def controller(self) -> GreedyQController:
         """The greedy policy of the current network(s) (a snapshot: later learning leaves it)."""
