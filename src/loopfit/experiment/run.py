@@ -15,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from loopfit.control.base import Controller
 from loopfit.data.store import TransitionStore, read_transitions
 from loopfit.data.transitions import Transitions
 from loopfit.experiment.config import LearnConfig
@@ -33,6 +34,7 @@ from loopfit.experiment.rundir import (
 )
 from loopfit.learn.base import BatchLearner
 from loopfit.learn.registry import make_learner
+from loopfit.loop import EpisodeStats, Rollout
 from loopfit.metrics import Evaluation, evaluate
 from loopfit.tasks.base import Task
 
@@ -65,51 +67,136 @@ def learn(
     only ``episodes`` is taken from ``config``). ``task`` is the configured task when the
     caller has built it already (the command line does, to check the name); the config's
     ``gamma``, where set, replaces its discount. ``tensorboard`` is a folder for TensorBoard
-    scalars of every metrics row (the optional ``tensorboard`` extra).
+    scalars of every metrics row (the optional ``tensorboard`` extra). The rounds are the
+    steps of one :class:`Trial` (several in lockstep: :func:`loopfit.experiment.lockstep`).
     """
-    run = RunDirectory(out)
-    run.prepare(force=force, resume=resume)
-    if resume:
-        config = dataclasses.replace(LearnConfig.load(run.config), episodes=config.episodes)
-    config.save(run.config)
-
-    task = config.make_task(task)
-    learner = make_learner(config.learner, task, config.settings, seed=config.seed)
-    store, summary = _start(config, run, task, learner, resume)
-    prior = prior_controller(config, task, learner.continuous_actions)
-    test_starts = task.test_start_states()
-    dt_s = task.plant.dt_s
-    started = time.perf_counter() - summary.wall_s
-    episode = summary.episodes
-    with MetricsLog(run.metrics, resume, tensorboard) as metrics:
-        while episode < config.episodes:
-            n = min(config.episodes_per_round, config.episodes - episode)
-            rollouts = collect_round(config, task, learner, prior, episode, n)
-            data = store.append(Transitions.concat(r.transitions for r in rollouts))
-            mse = learner.iterate(data, config.iterations_per_episode)
-            run.save_networks(learner, "latest")
-            episode += n
-            summary.episodes, summary.cycles_total = episode, len(data)
-
-            evaluation = None
-            if episode % config.evaluate_every < n or episode == config.episodes:
-                evaluation = evaluate(
-                    task,
-                    learner.controller(),
-                    test_starts,
-                    stop_on_failure=config.stop_eval_on_failure,
-                )
-                record_policy(summary, evaluation, dt_s, learner, run)
-            summary.wall_s = time.perf_counter() - started
-            stats = join_stats([r.stats for r in rollouts])
-            collapsed = getattr(learner, "collapsed_share", float("nan"))
-            metrics.write_round(summary, stats, episode, mse, evaluation, dt_s, collapsed)
-            run.write_summary(summary)
+    with Trial(config, out, force=force, resume=resume, task=task, tensorboard=tensorboard) as t:
+        while not t.done:
+            t.collect()
+            t.fit()
+            report = t.record(t.evaluate())
             if callback is not None:
-                cost = float(stats.total_cost[-1])
-                callback(EpisodeReport(episode, config.episodes, cost, evaluation, summary))
-    run.write_summary(summary)
-    return summary
+                callback(report)
+    return t.finish()
+
+
+class Trial:
+    """One learning run between its rounds: its run directory, learner, transition store,
+    summary and metrics log, and the steps of a round (:meth:`collect`, :meth:`fit`,
+    :meth:`evaluate`, :meth:`record`); a context manager (closing the metrics log).
+
+    Opening one prepares ``out`` as :func:`learn` says (``force``, ``resume``). A round's
+    steps run in that order; :meth:`fit` is :meth:`fitted` of the learner's own iterations,
+    and :meth:`evaluate` tests :meth:`controller` when :meth:`evaluation_due`, so a driver of
+    several trials can do those two steps for all of them together.
+    """
+
+    def __init__(
+        self,
+        config: LearnConfig,
+        out: str | Path,
+        *,
+        force: bool = False,
+        resume: bool = False,
+        task: Task | None = None,
+        tensorboard: str | Path | None = None,
+    ) -> None:
+        self.run = RunDirectory(out)
+        self.run.prepare(force=force, resume=resume)
+        if resume:
+            config = dataclasses.replace(
+                LearnConfig.load(self.run.config), episodes=config.episodes
+            )
+        config.save(self.run.config)
+        self.config = config
+        self.task = config.make_task(task)
+        self.learner = make_learner(config.learner, self.task, config.settings, seed=config.seed)
+        self.store, self.summary = _start(config, self.run, self.task, self.learner, resume)
+        self.prior = prior_controller(config, self.task, self.learner.continuous_actions)
+        self.test_starts = self.task.test_start_states()
+        self.episode = self.summary.episodes
+        self._started = time.perf_counter() - self.summary.wall_s
+        self.metrics = MetricsLog(self.run.metrics, resume, tensorboard)
+        self.rollouts: list[Rollout] = []
+        self.n = 0  # the episodes of the current round
+        self.data = self.store.data
+        self.mse = float("nan")
+
+    def __enter__(self) -> Trial:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.metrics.__exit__(*exc)
+
+    @property
+    def done(self) -> bool:
+        """Whether all ``episodes`` are collected."""
+        return self.episode >= self.config.episodes
+
+    @property
+    def round_size(self) -> int:
+        """The episodes of the next (or current) round."""
+        return min(self.config.episodes_per_round, self.config.episodes - self.episode)
+
+    def collect(self) -> None:
+        """Collect the round's training episodes and append them to the stored transitions."""
+        self.n = n = self.round_size
+        config, task, learner = self.config, self.task, self.learner
+        self.rollouts = collect_round(config, task, learner, self.prior, self.episode, n)
+        self.data = self.store.append(Transitions.concat(r.transitions for r in self.rollouts))
+
+    def fit(self) -> None:
+        """Run the learner's ``iterations_per_episode`` iterations on all transitions."""
+        self.fitted(self.learner.iterate(self.data, self.config.iterations_per_episode))
+
+    def fitted(self, mse: float) -> None:
+        """Close the round's learning (its last fit's ``mse``): store the latest networks and
+        count the round's episodes."""
+        self.mse = mse
+        self.run.save_networks(self.learner, "latest")
+        self.episode += self.n
+        self.summary.episodes, self.summary.cycles_total = self.episode, len(self.data)
+
+    def evaluation_due(self) -> bool:
+        """Whether the policy is tested after this round (every ``evaluate_every`` episodes
+        and after the last)."""
+        config = self.config
+        return self.episode % config.evaluate_every < self.n or self.episode == config.episodes
+
+    def controller(self) -> Controller:
+        """The greedy policy to test."""
+        return self.learner.controller()
+
+    def evaluate(self) -> Evaluation | None:
+        """The test of the policy on the task's test set when due, else ``None``."""
+        if not self.evaluation_due():
+            return None
+        stop = self.config.stop_eval_on_failure
+        return evaluate(self.task, self.controller(), self.test_starts, stop_on_failure=stop)
+
+    def record(self, evaluation: Evaluation | None) -> EpisodeReport:
+        """Enter the round in the summary, the metrics and the run directory; the report for
+        a progress callback."""
+        summary, dt_s = self.summary, self.task.plant.dt_s
+        if evaluation is not None:
+            record_policy(summary, evaluation, dt_s, self.learner, self.run)
+        summary.wall_s = time.perf_counter() - self._started
+        stats = self._stats()
+        collapsed = getattr(self.learner, "collapsed_share", float("nan"))
+        self.metrics.write_round(
+            summary, stats, self.episode, self.mse, evaluation, dt_s, collapsed
+        )
+        self.run.write_summary(summary)
+        cost = float(stats.total_cost[-1])
+        return EpisodeReport(self.episode, self.config.episodes, cost, evaluation, summary)
+
+    def finish(self) -> LearnSummary:
+        """Write the final summary and return it."""
+        self.run.write_summary(self.summary)
+        return self.summary
+
+    def _stats(self) -> EpisodeStats:
+        return join_stats([r.stats for r in self.rollouts])
 
 
 def _start(
