@@ -1,0 +1,82 @@
+"""Lockstep trials: each trial of a batch ends as it would running alone."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from loopfit.experiment import LearnConfig, learn, learn_many
+from loopfit.experiment.lockstep import fit_together
+from loopfit.learn import NFQConfig, RpropConfig
+from loopfit.learn.fitting import FitResult
+from loopfit.learn.network import MLP, MLPSpec
+
+SMALL = NFQConfig(rprop=RpropConfig(epochs=10))
+
+
+def _config(seed: int, episodes: int = 6) -> LearnConfig:
+    return LearnConfig(task="cartpole-regulator", episodes=episodes, seed=seed, settings=SMALL)
+
+
+def _metrics(path):
+    with open(path / "metrics.csv", newline="") as f:
+        return [{k: v for k, v in row.items() if k != "wall_s"} for row in csv.DictReader(f)]
+
+
+def _records(path):
+    summary = json.loads((path / "summary.json").read_text())
+    return {k: summary[k] for k in ("episodes", "cycles_total", "first_success", "best")}
+
+
+def test_a_trial_of_a_lockstep_batch_equals_it_run_alone(tmp_path):
+    configs = [_config(seed, episodes=3 if seed == 5 else 6) for seed in range(8)]
+    outs = [tmp_path / f"seed-{seed}" for seed in range(8)]
+    seen = []
+    summaries = learn_many(configs, outs, callback=lambda k, r: seen.append((k, r.episode)))
+    alone = learn(configs[3], tmp_path / "alone")
+
+    assert _metrics(outs[3]) == _metrics(tmp_path / "alone")
+    assert _records(outs[3]) == _records(tmp_path / "alone")
+    assert summaries[3].cycles_total == alone.cycles_total
+    # the trial with fewer episodes dropped out after its third round
+    assert len(_metrics(outs[5])) == 3 and summaries[5].episodes == 3
+    assert [e for k, e in seen if k == 0] == [1, 2, 3, 4, 5, 6]
+    assert sum(1 for k, _ in seen if k == 5) == 3
+    assert len({s.seed for s in summaries}) == 8
+
+
+def test_learn_many_resumes_every_directory(tmp_path):
+    outs = [tmp_path / "a", tmp_path / "b"]
+    learn_many([_config(0, 2), _config(1, 2)], outs)
+    summaries = learn_many([_config(0, 3), _config(1, 3)], outs, resume=True)
+    assert [s.episodes for s in summaries] == [3, 3]
+    assert [len(_metrics(out)) for out in outs] == [3, 3]
+    with pytest.raises(ValueError, match="one output folder per config"):
+        learn_many([_config(0)], outs)
+
+
+class _Batched:
+    """A fitter with fit_many, recording its calls."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def fit_many(self, nets, inputs, targets):
+        self.calls += 1
+        return [FitResult(0.0, float(len(x)), 0) for x in inputs]
+
+
+class _OneByOne:
+    def fit(self, net, inputs, targets):
+        return FitResult(0.0, float(len(inputs)), 0)
+
+
+def test_fit_together_uses_fit_many_where_there_is_one():
+    nets = [MLP(MLPSpec(inputs=2, hidden=(3,), outputs=1)) for _ in range(2)]
+    inputs = [np.zeros((4, 2)), np.zeros((5, 2))]
+    targets = [np.zeros(4), np.zeros(5)]
+    batched = _Batched()
+    assert [r.final_mse for r in fit_together(batched, nets, inputs, targets)] == [4.0, 5.0]
+    assert batched.calls == 1
+    assert [r.final_mse for r in fit_together(_OneByOne(), nets, inputs, targets)] == [4.0, 5.0]
