@@ -201,3 +201,20 @@ def test_learn_reads_the_settings_key_and_puts_the_shorthand_flags_into_the_sett
     assert config.episodes == 1 and config.settings.average == 2
     assert config.settings.rprop.epochs == 4 and config.settings.reinitialise
     assert config.settings.hint_to_goal_repeat == 0
+
+
+def test_learn_seeds_in_lockstep_writes_a_directory_per_seed_and_a_summary(tmp_path):
+    out = tmp_path / "seeds"
+    args = ["learn", "cartpole-regulator", "--episodes", "2", "--epochs", "10", "--out", str(out)]
+    result = runner.invoke(app, [*args, "--seeds", "1,3-4"])
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in out.iterdir()) == ["seed-1", "seed-3", "seed-4", "seeds.json"]
+    assert "median" in result.output and "0 of 3 seeds" in result.output
+    resumed = runner.invoke(app, [*args, "--seeds", "1,3-4", "--resume", "--episodes", "3"])
+    assert resumed.exit_code == 0, resumed.output
+    assert (out / "seed-4" / "metrics.csv").read_text().count("\n") == 4  # header + 3 episodes
+    for bad in ("1-x", "", "2,2", "-1"):
+        result = runner.invoke(app, [*args, "--seeds", bad])
+        assert result.exit_code == 2 and "--seeds" in result.output and "0-9" in result.output
+    result = runner.invoke(app, [*args, "--seeds", "0-1", "--seed", "2"])
+    assert result.exit_code == 2 and "either --seed or --seeds" in result.output

@@ -8,7 +8,9 @@ into its settings dataclass) and ``--config FILE``.
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
+import json
 import re
 from collections.abc import Callable
 from dataclasses import MISSING, dataclass, fields
@@ -21,8 +23,10 @@ from rich.table import Table
 
 from loopfit.cli.common import console, fail, single_thread, task_named
 from loopfit.cli.report import report_or_fail, trajectory_plot, write_plots
-from loopfit.experiment import LearnConfig, learn, learn_offline
+from loopfit.experiment import LearnConfig, learn, learn_many, learn_offline
 from loopfit.experiment.config import merged_settings, upgraded
+from loopfit.experiment.lockstep import seeds_summary
+from loopfit.experiment.rundir import atomic_write_text
 from loopfit.progress import default_columns, progress_display
 
 
@@ -266,6 +270,13 @@ def _learn_command(
     fqe_iterations: Annotated[
         int, typer.Option(min=1, help="with --select fqe: Fitted Q Evaluation iterations")
     ] = 60,
+    seeds: Annotated[
+        str | None,
+        typer.Option(
+            help="learn with these seeds in lockstep (0-9 or 0,3,5), one run directory "
+            "<out>/seed-<k> each, and <out>/seeds.json over them"
+        ),
+    ] = None,
     **given: Any,
 ) -> None:
     """Learn a controller for TASK with a batch learner and iterative collection (or offline)."""
@@ -280,6 +291,15 @@ def _learn_command(
         fail(str(e))
     if data is None and (select != "test" or candidates is not None):
         fail("--select and --candidates choose among offline iterations: they need --data")
+    if seeds is not None:
+        if given.get("seed") is not None:
+            fail("give either --seed or --seeds, not both")
+        if data is not None or tensorboard is not None:
+            fail(
+                "--seeds runs the learning loop per seed; it takes neither --data nor --tensorboard"
+            )
+        _learn_seeds(config, out, _parse_seeds(seeds), force=force, resume=resume)
+        return
     if data is not None:
         try:
             summary = learn_offline(
@@ -350,6 +370,74 @@ def _learn_command(
 
 
 learn_command = _with_shorthands(_learn_command)
+
+
+def _parse_seeds(text: str) -> list[int]:
+    """``0-9`` (a range, both ends included) or ``0,3,5`` (a list), or lists of both."""
+    seeds: list[int] = []
+    try:
+        for part in (p.strip() for p in text.split(",")):
+            first, sep, last = part.partition("-")
+            seeds += list(range(int(first), int(last) + 1)) if sep else [int(part)]
+    except ValueError:
+        seeds = []
+    if not seeds or len(set(seeds)) != len(seeds) or min(seeds) < 0:
+        fail(
+            f"--seeds got {text!r}; give distinct seeds >= 0 as a range such as 0-9 or a list "
+            "such as 0,3,5"
+        )
+    return seeds
+
+
+def _learn_seeds(
+    config: LearnConfig, out: Path, seeds: list[int], *, force: bool, resume: bool
+) -> None:
+    """``config`` learned with every seed of ``seeds`` in lockstep (``<out>/seed-<k>``), the
+    summary over them written to ``<out>/seeds.json`` and printed."""
+    configs = [dataclasses.replace(config, seed=seed) for seed in seeds]
+    outs = [out / f"seed-{seed}" for seed in seeds]
+    done = dict.fromkeys(range(len(seeds)), 0)
+    with progress_display(*default_columns()) as progress:
+        bar = None
+        if progress is not None:
+            bar = progress.add_task(f"{len(seeds)} seeds", total=config.episodes * len(seeds))
+
+        def on_round(k: int, r) -> None:
+            done[k] = r.episode
+            if progress is not None and bar is not None:
+                progress.update(bar, completed=sum(done.values()))
+
+        try:
+            summaries = learn_many(configs, outs, force=force, resume=resume, callback=on_round)
+        except (FileExistsError, FileNotFoundError, FloatingPointError, ValueError) as e:
+            fail(str(e))
+    summary = seeds_summary(summaries)
+    atomic_write_text(out / "seeds.json", json.dumps(summary, indent=2))
+    _print_seeds(config.task, summary)
+    console.print(f"run directories: {out}/seed-<k> (plots: loopfit report {out}/seed-<k>)")
+    console.print(f"summary over seeds: {out / 'seeds.json'}")
+
+
+def _print_seeds(task: str, summary: dict) -> None:
+    """The table of ``seeds.json``: per seed, then median, min and max over seeds."""
+    table = Table(title=f"{task}: {summary['successes']} of {summary['trials']} seeds succeeded")
+    for col in ("seed", "episodes", "first success (episode)", "best cost"):
+        table.add_column(col)
+
+    def cell(value: float | None, form: str) -> str:
+        return "none" if value is None else format(value, form)
+
+    for row in summary["seeds"]:
+        best = cell(row["best_cost"], ".1f")
+        if row["best_episode"] is not None:
+            best += f" @{row['best_episode']}"
+        table.add_row(
+            str(row["seed"]), str(row["episodes"]), cell(row["first_success_episode"], "g"), best
+        )
+    first, best = summary["over_seeds"]["first_success_episode"], summary["over_seeds"]["best_cost"]
+    for stat in ("median", "min", "max"):
+        table.add_row(stat, "", cell(first[stat], "g"), cell(best[stat], ".1f"))
+    console.print(table)
 
 
 def _parse_candidates(text: str) -> list[int]:

@@ -178,3 +178,36 @@ def evaluate_together(
         evaluate(task, controller, starts, stop_on_failure=stop_on_failure)
         for controller in controllers
     ]
+
+
+# -- a summary over seeds -----------------------------------------------------------------
+def seeds_summary(summaries: Sequence[LearnSummary]) -> dict[str, Any]:
+    """Per trial its seed, first successful episode and best cost (``None`` without a
+    success), and the median, min and max of both over the trials that succeeded."""
+    per_seed = [
+        {
+            "seed": s.seed,
+            "episodes": s.episodes,
+            "first_success_episode": None if s.first_success is None else s.first_success.episode,
+            "best_cost": None if s.best is None else s.best.cost,
+            "best_episode": None if s.best is None else s.best.episode,
+        }
+        for s in summaries
+    ]
+    over = {
+        key: _spread([row[key] for row in per_seed if row[key] is not None])
+        for key in ("first_success_episode", "best_cost")
+    }
+    successes = sum(row["first_success_episode"] is not None for row in per_seed)
+    return {"trials": len(per_seed), "successes": successes, "seeds": per_seed, "over_seeds": over}
+
+
+def _spread(values: list[float]) -> dict[str, float | None]:
+    """Median, min and max of ``values`` (``None`` each for none)."""
+    if not values:
+        return {"median": None, "min": None, "max": None}
+    return {
+        "median": float(np.median(values)),
+        "min": float(min(values)),
+        "max": float(max(values)),
+    }
