@@ -7,8 +7,8 @@ end drop out of the batch, so a batch of mostly failing policies costs little.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -33,6 +33,10 @@ class EpisodeStats:
 
     def __len__(self) -> int:
         return len(self.length)
+
+    def __getitem__(self, index: slice | np.ndarray) -> EpisodeStats:
+        """The statistics of the episodes ``index`` selects (a slice: views, no copies)."""
+        return EpisodeStats(**{f.name: getattr(self, f.name)[index] for f in fields(self)})
 
 
 @dataclass(frozen=True)
@@ -92,7 +96,8 @@ def run_episodes(
     record_trajectories: bool = False,
     first_episode_id: int = 0,
     stop_on_failure: bool = False,
-    rng: np.random.Generator | None = None,
+    rng: np.random.Generator | Sequence[np.random.Generator] | None = None,
+    groups: Sequence[int] | None = None,
     on_step: Callable[[Step], None] | None = None,
     progress: str | None = None,
 ) -> Rollout:
@@ -111,11 +116,19 @@ def run_episodes(
     first_episode_id
         Episode id of ``starts[0]``; the others follow consecutively.
     stop_on_failure
-        Stop the whole batch at the first failure (evaluation that only asks whether a policy
-        succeeds); statistics then describe the cycles run so far.
+        Stop the whole batch (each group, with ``groups``) at its first failure (evaluation
+        that only asks whether a policy succeeds); statistics then describe the cycles run so
+        far.
     rng
         Source of the task's noise and exogenous changes (``task.stochastic``); ``None``
-        seeds one from ``task.test_seed``, so an unseeded run is still reproducible.
+        seeds one from ``task.test_seed``, so an unseeded run is still reproducible. With
+        ``groups``: one Generator per group (or ``None``: each seeded from ``task.test_seed``).
+    groups
+        Sizes of consecutive blocks of ``starts`` that are independent runs, e.g. K policies'
+        test sets under a :class:`~loopfit.control.base.StackedController`. Each group stops at
+        its own first failure (its rows drop out, the others go on) and draws the task's noise
+        from its own Generator, on its own rows: every group gets the episodes it would get in
+        a run of its own. ``None``: one group of all ``len(starts)`` episodes.
     on_step
         Called after every cycle with its :class:`Step` (how online learners learn while they
         act), before the next observation is taken.
@@ -141,6 +154,25 @@ def run_episodes(
         bad = int(np.flatnonzero(~np.all(np.isfinite(x), axis=1))[0])
         raise FloatingPointError(f"start state of episode {first_episode_id + bad} is not finite")
     B, n, m = len(x), plant.state_dim, plant.input_dim
+    sizes = [B] if groups is None else [int(g) for g in groups]
+    if any(g < 0 for g in sizes) or sum(sizes) != B:
+        raise ValueError(
+            f"groups must be sizes >= 0 that add up to len(starts) = {B}, got {groups}"
+        )
+    G = len(sizes)
+    if rng is None:
+        rngs = [np.random.default_rng(task.test_seed) for _ in range(G)]
+    elif isinstance(rng, np.random.Generator):
+        if G != 1:
+            raise ValueError(
+                f"with {G} groups give one Generator per group (or None), not a single one"
+            )
+        rngs = [rng]
+    else:
+        rngs = list(rng)
+        if len(rngs) != G:
+            raise ValueError(f"need one Generator per group: {G}, got {len(rngs)}")
+    group = np.repeat(np.arange(G), sizes)  # group of every episode
 
     length = np.zeros(B, np.int64)
     failed = np.zeros(B, bool)
@@ -159,19 +191,28 @@ def run_episodes(
         traj_u = np.full((B, max_cycles, m), np.nan)
         traj_x[:, 0] = x
 
-    if rng is None:
-        rng = np.random.default_rng(task.test_seed)
+    noisy = G > 1 and task.stochastic
     controller.reset(B)
     ids = np.arange(B)
     in_goal = task.is_goal(x)
     for t in track(range(max_cycles), progress):
         if len(ids) == 0:
             break
+        if noisy:
+            bounds = np.searchsorted(group[ids], np.arange(G + 1))  # rows of each group
         if task.exogenous is not None:
-            x = task.exogenous(x, t, rng)
+            x = (
+                _per_group(lambda y, r, t=t: task.exogenous(y, t, r), x, rngs, bounds)
+                if noisy
+                else task.exogenous(x, t, rngs[0])
+            )
         obs = task.observation(x)
         if task.observation_noise is not None:
-            obs = task.observation_noise(obs, rng)
+            obs = (
+                _per_group(task.observation_noise, obs, rngs, bounds)
+                if noisy
+                else task.observation_noise(obs, rngs[0])
+            )
         if same_actions:
             a_index = controller.act_index(obs)  # type: ignore[union-attr]
             u = task.actions[a_index]
@@ -182,7 +223,12 @@ def run_episodes(
                     f"controller returned inputs of shape {u.shape}, expected ({len(ids)}, {m})"
                 )
             a_index = task.action_index(u) if record_transitions or on_step is not None else None
-        applied = u if task.input_noise is None else task.input_noise(u, rng)
+        if task.input_noise is None:
+            applied = u
+        elif noisy:
+            applied = _per_group(task.input_noise, u, rngs, bounds)
+        else:
+            applied = task.input_noise(u, rngs[0])
         x_next = plant.step(x, applied)
         outcome = task.outcome(x, u, x_next)
         cost = outcome.cost
@@ -243,9 +289,13 @@ def run_episodes(
             goal_terminal[e] = terminal[ended] & ~fail[ended]
             truncated[e] = trunc[ended]
             final_in_goal[e] = goal_next[ended] & ~fail[ended]
-            if stop_on_failure and fail.any():
-                break
             keep = ~ended
+            if stop_on_failure and fail.any():
+                if G == 1:
+                    break
+                stopped = np.zeros(G, bool)
+                stopped[group[ids[fail]]] = True  # these groups end here, all their rows
+                keep &= ~stopped[group[ids]]
             ids, x, in_goal = ids[keep], x_next[keep], goal_next[keep]
             controller.select(keep)
         else:
@@ -268,6 +318,20 @@ def run_episodes(
     if record_trajectories:
         trajectories = Trajectories(traj_x, traj_u, length, plant.dt_s)
     return Rollout(stats, transitions, trajectories)
+
+
+def _per_group(
+    f: Callable[[np.ndarray, np.random.Generator], np.ndarray],
+    a: np.ndarray,
+    rngs: list[np.random.Generator],
+    bounds: np.ndarray,
+) -> np.ndarray:
+    """``f`` on each group's rows ``a[bounds[g]:bounds[g + 1]]`` with that group's Generator,
+    rejoined; groups without rows draw nothing (as a run of their own that has ended)."""
+    parts = [
+        f(a[lo:hi], r) for lo, hi, r in zip(bounds[:-1], bounds[1:], rngs, strict=True) if hi > lo
+    ]
+    return np.concatenate(parts)
 
 
 def _join_sorted(parts: list[dict[str, np.ndarray]]) -> Transitions:
