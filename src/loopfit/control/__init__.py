@@ -11,7 +11,10 @@ from loopfit.control.base import (
     EpsilonGreedy,
     NearestAction,
     RandomController,
+    StackedController,
+    StackedDiscreteController,
     UniformRandomController,
+    stack_controllers,
 )
 from loopfit.control.designed import designed_controller, register_designed
 from loopfit.control.linear import LinearStateFeedback, nfq2005_cartpole_controller
@@ -34,10 +37,13 @@ __all__ = [
     "PIDChannel",
     "PIDSetup",
     "RandomController",
+    "StackedController",
+    "StackedDiscreteController",
     "UniformRandomController",
     "bang_bang",
     "design_lqr",
     "designed_controller",
     "nfq2005_cartpole_controller",
     "register_designed",
+    "stack_controllers",
 ]

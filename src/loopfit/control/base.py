@@ -9,6 +9,7 @@ episodes that have ended, so row i always belongs to the same episode.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -25,6 +26,15 @@ class Controller(ABC):
 
     def select(self, keep: np.ndarray) -> None:  # noqa: B027  (stateless by default)
         """Keep only the episodes where the boolean mask ``keep`` is True."""
+
+    @classmethod
+    def stacked(cls, controllers: Sequence[Controller], sizes: Sequence[int]) -> Controller | None:
+        """A faster equivalent of ``StackedController(controllers, sizes)`` for controllers all
+        of this class (K greedy-Q networks in one batched forward), or ``None``: no fast path.
+
+        It must give every block the inputs its controller gives alone, to the bit.
+        """
+        return None
 
 
 class DiscreteController(Controller):
@@ -180,3 +190,107 @@ class IncrementalOutput(Controller):
         obs = np.asarray(observations, dtype=np.float64)
         u_cmd = np.asarray(self.controller.act(obs), dtype=np.float64).reshape(len(obs), -1)
         return np.clip(u_cmd - obs[:, [self.index]], -self.max_step, self.max_step)
+
+
+class StackedController(Controller):
+    """K controllers side by side: rows of consecutive blocks go to controller 0, 1, ..., K-1.
+
+    How K policies run in one closed loop (:func:`loopfit.metrics.evaluate_many`): block k
+    starts with ``sizes[k]`` episodes; :meth:`select` drops rows within each block, so block k
+    always holds controller k's still-running episodes, in order. Each controller sees exactly
+    the observations (B_k, d) it would see alone, so its inputs are those of a run of its own.
+    Use :func:`stack_controllers` to get the fast path where there is one.
+    """
+
+    def __init__(self, controllers: Sequence[Controller], sizes: Sequence[int]) -> None:
+        self.controllers = list(controllers)
+        self.sizes = [int(s) for s in sizes]
+        if len(self.sizes) != len(self.controllers) or any(s < 0 for s in self.sizes):
+            raise ValueError(
+                f"need one block size >= 0 per controller ({len(self.controllers)}), "
+                f"got {list(sizes)}"
+            )
+        if len({id(c) for c in self.controllers}) != len(self.controllers):
+            raise ValueError(
+                "a controller appears twice; stack distinct objects (copy.deepcopy), as each "
+                "keeps the state of its own block"
+            )
+        self.counts = np.array(self.sizes, np.int64)
+
+    def reset(self, n_episodes: int) -> None:
+        if n_episodes != sum(self.sizes):
+            raise ValueError(
+                f"this stack runs {sum(self.sizes)} episodes (blocks {self.sizes}), "
+                f"asked for {n_episodes}"
+            )
+        self.counts = np.array(self.sizes, np.int64)
+        for c, s in zip(self.controllers, self.sizes, strict=True):
+            c.reset(s)
+
+    def select(self, keep: np.ndarray) -> None:
+        keep = np.asarray(keep, bool)
+        parts = np.split(keep, np.cumsum(self.counts)[:-1])
+        for k, part in enumerate(parts):
+            if self.counts[k] > 0:
+                self.controllers[k].select(part)
+                self.counts[k] = int(part.sum())
+
+    def blocks(self, observations: np.ndarray) -> list[tuple[int, np.ndarray]]:
+        """(k, controller k's rows of ``observations``) for the blocks with rows left."""
+        if len(observations) != self.counts.sum():
+            raise ValueError(
+                f"the stack holds {self.counts.sum()} episodes, got {len(observations)} rows"
+            )
+        blocks, end = [], 0
+        for k, c in enumerate(self.counts):
+            if c:
+                blocks.append((k, observations[end : end + c]))
+            end += c
+        return blocks
+
+    def act(self, observations: np.ndarray) -> np.ndarray:
+        parts = [
+            np.asarray(self.controllers[k].act(obs), dtype=np.float64).reshape(len(obs), -1)
+            for k, obs in self.blocks(observations)
+        ]
+        return np.concatenate(parts) if parts else np.zeros((0, 0))
+
+
+class StackedDiscreteController(StackedController, DiscreteController):
+    """:class:`StackedController` of discrete controllers over one action set."""
+
+    def __init__(self, controllers: Sequence[DiscreteController], sizes: Sequence[int]) -> None:
+        StackedController.__init__(self, controllers, sizes)
+        DiscreteController.__init__(self, controllers[0].actions)
+        for c in controllers:
+            if not np.array_equal(c.actions, self.actions):
+                raise ValueError("stacked discrete controllers must share one action set")
+
+    def act_index(self, observations: np.ndarray) -> np.ndarray:
+        parts = [self.controllers[k].act_index(obs) for k, obs in self.blocks(observations)]
+        return np.concatenate(parts) if parts else np.zeros(0, np.int64)
+
+    def act(self, observations: np.ndarray) -> np.ndarray:
+        return self.actions[self.act_index(observations)]
+
+
+def stack_controllers(controllers: Sequence[Controller], sizes: Sequence[int]) -> Controller:
+    """K controllers as one over consecutive row blocks of ``sizes``: the class's fast path
+    (:meth:`Controller.stacked`) when all are of one class that has one, else a
+    :class:`StackedDiscreteController` (all discrete, one action set) or a
+    :class:`StackedController`."""
+    controllers = list(controllers)
+    if not controllers:
+        raise ValueError("need at least one controller to stack")
+    kinds = {type(c) for c in controllers}
+    if len(kinds) == 1:
+        fast = kinds.pop().stacked(controllers, sizes)
+        if fast is not None:
+            return fast
+    first = controllers[0]
+    if all(
+        isinstance(c, DiscreteController) and np.array_equal(c.actions, first.actions)
+        for c in controllers
+    ):
+        return StackedDiscreteController(controllers, sizes)  # type: ignore[arg-type]
+    return StackedController(controllers, sizes)
