@@ -18,13 +18,13 @@ learning, ensembles, restarts, the path-cost bound).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 import torch
 
-from loopfit.control.base import DiscreteController
+from loopfit.control.base import Controller, DiscreteController, StackedDiscreteController
 from loopfit.data.transitions import Transitions
 from loopfit.learn.base import (
     BatchLearner,
@@ -486,3 +486,133 @@ class GreedyQController(DiscreteController):
 
     def act_index(self, observations: np.ndarray) -> np.ndarray:
         return self._q(observations).argmin(dim=1).numpy()
+
+    @classmethod
+    def stacked(cls, controllers: Sequence[Controller], sizes: Sequence[int]) -> Controller | None:
+        """:class:`GreedyQStack` for K plain greedy-Q controllers of one network form (action
+        as input, one topology, sigmoid or tanh layers, one action set); else ``None``."""
+        if not all(type(c) is GreedyQController for c in controllers):
+            return None
+        first = controllers[0]
+        assert isinstance(first, GreedyQController)
+        for c in controllers:
+            assert isinstance(c, GreedyQController)
+            if (
+                len(c.nets) != 1
+                or not isinstance(c._q, StateActionQ)
+                or c.net.spec.topology != first.net.spec.topology
+                or c.net.spec.activations() != first.net.spec.activations()
+                or not set(c.net.spec.activations()) <= {"sigmoid", "tanh"}
+                or not np.array_equal(c.actions, first.actions)
+            ):
+                return None
+        return GreedyQStack(list(controllers), sizes)  # type: ignore[arg-type]
+
+
+_U32 = 2.0**-24  # unit roundoff of float32
+
+
+def _gamma(n: int) -> float:
+    """Higham's gamma_n = n u / (1 - n u): the relative error bound of an n-term float32 dot
+    product in any summation order, with or without FMA (Higham 2002, sect. 3.1)."""
+    return n * _U32 / (1 - n * _U32)
+
+
+class GreedyQStack(StackedDiscreteController):
+    """K greedy-Q controllers over consecutive row blocks, their Q networks in one batched forward.
+
+    The K networks' :class:`StateActionQ` tensors are stacked to (K, ...) and evaluated by
+    ``torch.bmm``/``baddbmm``, which round differently from the single ``mm`` (about 10 % of the
+    Q values differ in the last bit), so a near tie could flip an action. Each row's result is
+    therefore certified: a forward error bound delta (Higham 2002, sect. 3.1: each layer's sum
+    within gamma_n of exact in any order, activations within 4 u, their slopes at most 1/4
+    (sigmoid) or 1 (tanh); times 4 for safety) bounds |Q_bmm - Q_single| per row, and where the
+    gap between the best and second-best action is not above 2 delta in any row of a block, that
+    block is recomputed by its own controller on exactly the rows it would see alone. The
+    actions are thus those of the K controllers one by one, to the bit.
+    """
+
+    SAFETY = 4.0
+
+    def __init__(self, controllers: Sequence[GreedyQController], sizes: Sequence[int]) -> None:
+        super().__init__(controllers, sizes)
+        qs = [c._q for c in controllers]
+        assert all(isinstance(q, StateActionQ) for q in qs)
+        self.n_actions = qs[0].n_actions  # type: ignore[union-attr]
+        self.activations = qs[0].activations  # type: ignore[union-attr]
+        self.W_obs = torch.stack([q.W_obs for q in qs])  # type: ignore[union-attr]  (K, d, H)
+        self.pre_act = torch.stack([q.pre_act[0] for q in qs])  # type: ignore[union-attr]
+        self.rest = [
+            (torch.stack([q.rest[i][0] for q in qs]), torch.stack([q.rest[i][1] for q in qs]))  # type: ignore[union-attr]
+            for i in range(len(qs[0].rest))  # type: ignore[union-attr]
+        ]
+        self.bound_obs, self.bound_const = self._error_bounds()
+        self.fallbacks = 0  # blocks recomputed one by one (a near tie), for benchmarks
+        self._subsets: dict[tuple[int, ...], tuple] = {}
+
+    def _error_bounds(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """(v (K, d), c (K,)): |Q_bmm - Q_single| <= v . |o| + c for every action of a row o."""
+        slope = {"sigmoid": 0.25, "tanh": 1.0}
+        eps = 2 * 4 * _U32  # two activation evaluations, each within 4 u (|h| <= 1)
+        W_obs = self.W_obs.double().abs()  # (K, d, H1)
+        d = W_obs.shape[1]
+        P = self.pre_act.double().abs().amax(1)  # (K, H1)
+        # layer 1: delta z1 <= a |o| |W_obs| + 2 u P (the matmul, then the add of pre_act)
+        a = 2 * _gamma(d) + 2 * _U32
+        G = torch.diag_embed(torch.full_like(P, slope[self.activations[0]]))  # d h1 / d z1
+        const = slope[self.activations[0]] * 2 * _U32 * P + eps  # delta h1 (K, H1) part
+        for (Wt, b), act in zip(self.rest, self.activations[1:], strict=True):
+            W = Wt.double().abs().transpose(1, 2)  # (K, out, in)
+            c_l = 2 * _gamma(W.shape[2] + 1) * (W.sum(2) + b.double().abs())  # |h| <= 1
+            const = slope[act] * (torch.einsum("koi,ki->ko", W, const) + c_l) + eps
+            G = slope[act] * torch.einsum("koi,kij->koj", W, G)  # (K, out, H1)
+        v = a * torch.einsum("kdh,koh->kd", W_obs, G)  # (K, d), one output
+        return (self.SAFETY * v).float(), (self.SAFETY * const[:, 0]).float()
+
+    def _weights(self, active: tuple[int, ...]) -> tuple:
+        if len(active) == len(self.controllers):
+            return self.W_obs, self.pre_act, self.rest, self.bound_obs, self.bound_const
+        if active not in self._subsets:
+            i = torch.tensor(active)
+            rest = [(Wt[i], b[i]) for Wt, b in self.rest]
+            subset = (self.W_obs[i], self.pre_act[i], rest, self.bound_obs[i], self.bound_const[i])
+            self._subsets[active] = subset
+        return self._subsets[active]
+
+    @torch.no_grad()
+    def act_index(self, observations: np.ndarray) -> np.ndarray:
+        blocks = self.blocks(observations)
+        if not blocks:
+            return np.zeros(0, np.int64)
+        active = tuple(k for k, _ in blocks)
+        W_obs, pre_act, rest, bound_obs, bound_const = self._weights(active)
+        counts = [len(o) for _, o in blocks]
+        K, n, A = len(blocks), max(counts), self.n_actions
+        obs32 = np.asarray(observations, dtype=np.float32)
+        if min(counts) == n:
+            o = torch.as_tensor(obs32).reshape(K, n, -1)
+        else:  # pad the shorter blocks with zeros (their results are not used)
+            o = torch.zeros((K, n, obs32.shape[1]))
+            start = 0
+            for j, c in enumerate(counts):
+                o[j, :c] = torch.as_tensor(obs32[start : start + c])
+                start += c
+        h = (torch.bmm(o, W_obs)[:, :, None, :] + pre_act[:, None, :, :]).reshape(K, n * A, -1)
+        h = activate_(self.activations[0], h)
+        for (Wt, b), act in zip(rest, self.activations[1:], strict=True):
+            h = activate_(act, torch.baddbmm(b[:, None, :], h, Wt))
+        q = h.reshape(K, n, A)
+        index = q.argmin(dim=2)
+        if A > 1:
+            two = q.topk(2, dim=2, largest=False).values
+            gap = two[:, :, 1] - two[:, :, 0]
+            delta = torch.einsum("knd,kd->kn", o.abs(), bound_obs) + bound_const[:, None]
+            sure = gap > 2 * delta
+        parts = []
+        for j, ((k, rows), c) in enumerate(zip(blocks, counts, strict=True)):
+            if A > 1 and not bool(sure[j, :c].all()):
+                parts.append(self.controllers[k].act_index(rows))  # exact, as alone
+                self.fallbacks += 1
+            else:
+                parts.append(index[j, :c].numpy())
+        return np.concatenate(parts)
