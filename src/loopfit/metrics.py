@@ -11,7 +11,8 @@ Two levels:
   variation sum |u_t - u_{t-1}| (the quadrotor altitude thesis judges input smoothness by it).
 
 And the evaluation of a controller on a task's fixed, seeded test set of start states
-(:func:`evaluate`, :class:`Evaluation`), batched. A policy *succeeds* (NFQ 2005) when no test
+(:func:`evaluate`, :class:`Evaluation`), batched; of K controllers in one closed loop
+(:func:`evaluate_many`). A policy *succeeds* (NFQ 2005) when no test
 episode fails and every test episode ends inside the goal set (for a task without a goal: when
 no test episode fails). Its *cost* in the NFQ 2005 tables is read as the mean number of cycles
 outside the goal per test episode.
@@ -19,12 +20,13 @@ outside the goal per test episode.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import control
 import numpy as np
 
-from loopfit.control.base import Controller
+from loopfit.control.base import Controller, stack_controllers
 from loopfit.loop import EpisodeStats, Rollout, Trajectories, run_episodes
 from loopfit.tasks.base import Task
 
@@ -272,3 +274,45 @@ def evaluate(
     )
     complete = not (stop_on_failure and rollout.stats.failed.any())
     return Evaluation.from_stats(task, rollout.stats, complete)
+
+
+def evaluate_many(
+    task: Task,
+    controllers: Sequence[Controller],
+    starts: np.ndarray | None = None,
+    cycles: int | None = None,
+    stop_on_failure: bool = False,
+) -> list[Evaluation]:
+    """:func:`evaluate` of each of K controllers, all in one closed loop of K x B episodes.
+
+    Each controller drives its own copy of the B test starts (a block of rows of one batch,
+    :func:`loopfit.control.base.stack_controllers`; one plant step per cycle for all); with
+    ``stop_on_failure`` each block stops at its own first failure, and each block draws the
+    task's noise from its own Generator seeded as :func:`evaluate` seeds it. So controller k
+    gets exactly the :class:`Evaluation` it gets alone, at a fraction of the time (K greedy-Q
+    networks of one topology run as one batched forward). Stateful controllers must be
+    distinct objects.
+    """
+    starts = task.test_start_states() if starts is None else np.asarray(starts)
+    cycles = task.test_cycles if cycles is None else cycles
+    controllers = list(controllers)
+    if not controllers:
+        return []
+    B, K = len(starts), len(controllers)
+    sizes = [B] * K
+    rollout = run_episodes(
+        task,
+        stack_controllers(controllers, sizes),
+        np.tile(starts, (K, 1)),
+        cycles,
+        record_transitions=False,
+        stop_on_failure=stop_on_failure,
+        groups=sizes,
+        progress="evaluation",
+    )
+    out = []
+    for k in range(K):
+        stats = rollout.stats[k * B : (k + 1) * B]
+        complete = not (stop_on_failure and stats.failed.any())
+        out.append(Evaluation.from_stats(task, stats, complete))
+    return out
