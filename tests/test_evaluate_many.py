@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import torch
 
+from loopfit.bench.scripts.speed import bang_bang_q_network
 from loopfit.control import (
     ConstantController,
     NearestAction,
@@ -20,36 +21,17 @@ from loopfit.metrics import evaluate, evaluate_many
 from loopfit.tasks import make_task
 
 
-def bang_bang_q_net(gains: np.ndarray, sharpness: float = 20.0) -> MLP:
-    """A 5-5-5-1 Q network whose greedy action is 10 N * sign(gains . o) on the cart-pole.
-
-    Layer 1: p = sigma(M g.o) ~ [g.o > 0], q = sigma(2 a / 10 N) ~ [a > 0]; layer 2 the two
-    mismatches [p and not q], [q and not p]; the output is high (costly) on a mismatch. At
-    g.o = 0 both actions tie exactly, and near it they nearly tie: the hard case for a
-    batched forward that rounds differently.
-    """
-    net = MLP(MLPSpec(5, (5, 5)))
-    net.theta.zero_()
-    (W1, _), (W2, b2), (W3, b3) = net.layers()
-    W1[0, :4] = torch.as_tensor(sharpness * np.asarray(gains), dtype=torch.float32)
-    W1[1, 4] = 2.0
-    W2[0, 0], W2[0, 1], b2[0] = 20.0, -20.0, -10.0
-    W2[1, 0], W2[1, 1], b2[1] = -20.0, 20.0, -10.0
-    W3[0, 0], W3[0, 1], b3[0] = 10.0, 10.0, -5.0
-    return net
-
-
 def cartpole_policies(task):
     """Five greedy-Q policies: three that succeed (LQR gains, reweighted), one that never
     fails but never settles (NFQ 2005's linear gains, bang-bang), one random that fails."""
     lqr = -lqr_design(task).K.ravel()
     nfq2005 = -nfq2005_cartpole_controller().K.ravel()
     nets = [
-        bang_bang_q_net(lqr),
-        bang_bang_q_net(lqr * [1.0, 0.8, 1.0, 1.2], sharpness=5.0),
+        bang_bang_q_network(lqr),
+        bang_bang_q_network(lqr * [1.0, 0.8, 1.0, 1.2], sharpness=5.0),
         MLP(MLPSpec(5, (5, 5)), torch.Generator().manual_seed(3)),
-        bang_bang_q_net(nfq2005),
-        bang_bang_q_net(lqr * [1.2, 1.0, 1.0, 0.9], sharpness=50.0),
+        bang_bang_q_network(nfq2005),
+        bang_bang_q_network(lqr * [1.2, 1.0, 1.0, 0.9], sharpness=50.0),
     ]
     return [GreedyQController(net, task.actions) for net in nets]
 

@@ -26,6 +26,7 @@ import torch
 
 from loopfit.control.base import Controller, DiscreteController, StackedDiscreteController
 from loopfit.data.transitions import Transitions
+from loopfit.learn._kernels import ACTIVATION_CODES, FLOAT64_ERROR, stacked_greedy
 from loopfit.learn.base import (
     BatchLearner,
     bootstrapped_targets,
@@ -519,100 +520,90 @@ def _gamma(n: int) -> float:
 
 
 class GreedyQStack(StackedDiscreteController):
-    """K greedy-Q controllers over consecutive row blocks, their Q networks in one batched forward.
+    """K greedy-Q controllers over consecutive row blocks, their networks in one compiled pass.
 
-    The K networks' :class:`StateActionQ` tensors are stacked to (K, ...) and evaluated by
-    ``torch.bmm``/``baddbmm``, which round differently from the single ``mm`` (about 10 % of the
-    Q values differ in the last bit), so a near tie could flip an action. Each row's result is
-    therefore certified: a forward error bound delta (Higham 2002, sect. 3.1: each layer's sum
-    within gamma_n of exact in any order, activations within 4 u, their slopes at most 1/4
-    (sigmoid) or 1 (tanh); times 4 for safety) bounds |Q_bmm - Q_single| per row, and where the
-    gap between the best and second-best action is not above 2 delta in any row of a block, that
-    block is recomputed by its own controller on exactly the rows it would see alone. The
-    actions are thus those of the K controllers one by one, to the bit.
+    How K policies are evaluated at once (:func:`loopfit.metrics.evaluate_many`). The K
+    networks' :class:`StateActionQ` constants (float32, as each uses them alone) run through
+    :func:`loopfit.learn._kernels.stacked_greedy` in float64, which rounds differently from
+    torch's float32 ``mm`` (as ``torch.bmm`` over stacked weights also does: about 10 % of the
+    Q values differ in the last bit), so a near tie could flip an action. Each row is therefore
+    certified: a forward error bound delta (Higham 2002, sect. 3.1: each layer's sum within
+    gamma_n of exact in any order and with FMA or not, each activation within 4 u of exact,
+    their slopes at most 1/4 (sigmoid) or 1 (tanh); times 2 for safety) bounds |Q_float32 -
+    Q_exact| per row; where the best action's lead is not above 2 delta in some row of a
+    block, that block is recomputed by its own controller on exactly the rows it sees alone.
+    The actions are thus those of the K controllers one by one, to the bit.
     """
 
-    SAFETY = 4.0
+    SAFETY = 2.0
 
     def __init__(self, controllers: Sequence[GreedyQController], sizes: Sequence[int]) -> None:
         super().__init__(controllers, sizes)
         qs = [c._q for c in controllers]
-        assert all(isinstance(q, StateActionQ) for q in qs)
+        if not all(isinstance(q, StateActionQ) for q in qs):
+            raise ValueError("GreedyQStack needs networks with the action as an input")
         self.n_actions = qs[0].n_actions  # type: ignore[union-attr]
-        self.activations = qs[0].activations  # type: ignore[union-attr]
-        self.W_obs = torch.stack([q.W_obs for q in qs])  # type: ignore[union-attr]  (K, d, H)
-        self.pre_act = torch.stack([q.pre_act[0] for q in qs])  # type: ignore[union-attr]
-        self.rest = [
-            (torch.stack([q.rest[i][0] for q in qs]), torch.stack([q.rest[i][1] for q in qs]))  # type: ignore[union-attr]
-            for i in range(len(qs[0].rest))  # type: ignore[union-attr]
-        ]
-        self.bound_obs, self.bound_const = self._error_bounds()
+        self.activations = list(qs[0].activations)  # type: ignore[union-attr]
+        f64 = np.float64
+        self.W_obs = np.stack([q.W_obs.numpy() for q in qs]).astype(f64)  # type: ignore[union-attr]
+        self.pre_act = np.stack([q.pre_act[0].numpy() for q in qs]).astype(f64)  # type: ignore[union-attr]
+        later = [[(W.T.numpy(), b.numpy()) for W, b in q.rest] for q in qs]  # type: ignore[union-attr]
+        widths = [self.W_obs.shape[2]] + [W.shape[0] for W, _ in later[0]]
+        h_max = max(widths)
+        K, L = len(qs), len(later[0])
+        self.W = np.zeros((max(L, 1), K, h_max, h_max))
+        self.b = np.zeros((max(L, 1), K, h_max))
+        for k, layers in enumerate(later):
+            for m, (W, b) in enumerate(layers):
+                self.W[m, k, : W.shape[0], : W.shape[1]] = W
+                self.b[m, k, : len(b)] = b
+        self.W = self.W[:L]
+        self.b = self.b[:L]
+        self.widths = np.array(widths, np.int64)
+        self.codes = np.array([ACTIVATION_CODES[a] for a in self.activations], np.int64)
+        v, c = self._error_bounds()
+        self.bound_obs, self.bound_const = self.SAFETY * v, self.SAFETY * c + FLOAT64_ERROR
         self.fallbacks = 0  # blocks recomputed one by one (a near tie), for benchmarks
-        self._subsets: dict[tuple[int, ...], tuple] = {}
+        self.blocks_run = 0
 
-    def _error_bounds(self) -> tuple[torch.Tensor, torch.Tensor]:
-        """(v (K, d), c (K,)): |Q_bmm - Q_single| <= v . |o| + c for every action of a row o."""
+    def _error_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(v (K, d), c (K,)): |Q_float32 - Q_exact| <= v . |o| + c for every action of a
+        row o, for the float32 evaluation of :class:`StateActionQ` from its own constants."""
+        u = _U32
         slope = {"sigmoid": 0.25, "tanh": 1.0}
-        eps = 2 * 4 * _U32  # two activation evaluations, each within 4 u (|h| <= 1)
-        W_obs = self.W_obs.double().abs()  # (K, d, H1)
+        eps = 4 * u  # one activation evaluation (|h| <= 1)
+        W_obs = np.abs(self.W_obs)  # (K, d, H1)
         d = W_obs.shape[1]
-        P = self.pre_act.double().abs().amax(1)  # (K, H1)
-        # layer 1: delta z1 <= a |o| |W_obs| + 2 u P (the matmul, then the add of pre_act)
-        a = 2 * _gamma(d) + 2 * _U32
-        G = torch.diag_embed(torch.full_like(P, slope[self.activations[0]]))  # d h1 / d z1
-        const = slope[self.activations[0]] * 2 * _U32 * P + eps  # delta h1 (K, H1) part
-        for (Wt, b), act in zip(self.rest, self.activations[1:], strict=True):
-            W = Wt.double().abs().transpose(1, 2)  # (K, out, in)
-            c_l = 2 * _gamma(W.shape[2] + 1) * (W.sum(2) + b.double().abs())  # |h| <= 1
-            const = slope[act] * (torch.einsum("koi,ki->ko", W, const) + c_l) + eps
-            G = slope[act] * torch.einsum("koi,kij->koj", W, G)  # (K, out, H1)
-        v = a * torch.einsum("kdh,koh->kd", W_obs, G)  # (K, d), one output
-        return (self.SAFETY * v).float(), (self.SAFETY * const[:, 0]).float()
+        P = np.abs(self.pre_act).max(axis=1)  # (K, H1)
+        # layer 1: delta z1 <= (gamma_d + u) |o| |W_obs| + u P (the matmul, then the add)
+        s0 = slope[self.activations[0]]
+        G = np.einsum("kh,hj->khj", np.full_like(P, s0), np.eye(P.shape[1]))  # d h1 / d z1
+        const = s0 * u * P + eps  # the o-free part of delta h1, (K, H1)
+        for m, act in enumerate(self.activations[1:]):
+            n_in, n_out = self.widths[m], self.widths[m + 1]
+            W = np.abs(self.W[m][:, :n_out, :n_in])  # (K, out, in)
+            c_l = _gamma(n_in + 1) * (W.sum(2) + np.abs(self.b[m][:, :n_out]))  # |h| <= 1
+            const = slope[act] * (np.einsum("koi,ki->ko", W, const) + c_l) + eps
+            G = slope[act] * np.einsum("koi,kij->koj", W, G)  # (K, out, H1)
+        v = (_gamma(d) + u) * np.einsum("kdh,kh->kd", W_obs, G[:, 0, :])
+        return v * (1 + 1e-6), const[:, 0] * (1 + 1e-6)
 
-    def _weights(self, active: tuple[int, ...]) -> tuple:
-        if len(active) == len(self.controllers):
-            return self.W_obs, self.pre_act, self.rest, self.bound_obs, self.bound_const
-        if active not in self._subsets:
-            i = torch.tensor(active)
-            rest = [(Wt[i], b[i]) for Wt, b in self.rest]
-            subset = (self.W_obs[i], self.pre_act[i], rest, self.bound_obs[i], self.bound_const[i])
-            self._subsets[active] = subset
-        return self._subsets[active]
-
-    @torch.no_grad()
     def act_index(self, observations: np.ndarray) -> np.ndarray:
         blocks = self.blocks(observations)
         if not blocks:
             return np.zeros(0, np.int64)
-        active = tuple(k for k, _ in blocks)
-        W_obs, pre_act, rest, bound_obs, bound_const = self._weights(active)
-        counts = [len(o) for _, o in blocks]
-        K, n, A = len(blocks), max(counts), self.n_actions
-        obs32 = np.asarray(observations, dtype=np.float32)
-        if min(counts) == n:
-            o = torch.as_tensor(obs32).reshape(K, n, -1)
-        else:  # pad the shorter blocks with zeros (their results are not used)
-            o = torch.zeros((K, n, obs32.shape[1]))
-            start = 0
-            for j, c in enumerate(counts):
-                o[j, :c] = torch.as_tensor(obs32[start : start + c])
-                start += c
-        h = (torch.bmm(o, W_obs)[:, :, None, :] + pre_act[:, None, :, :]).reshape(K, n * A, -1)
-        h = activate_(self.activations[0], h)
-        for (Wt, b), act in zip(rest, self.activations[1:], strict=True):
-            h = activate_(act, torch.baddbmm(b[:, None, :], h, Wt))
-        q = h.reshape(K, n, A)
-        index = q.argmin(dim=2)
-        if A > 1:
-            two = q.topk(2, dim=2, largest=False).values
-            gap = two[:, :, 1] - two[:, :, 0]
-            delta = torch.einsum("knd,kd->kn", o.abs(), bound_obs) + bound_const[:, None]
-            sure = gap > 2 * delta
-        parts = []
-        for j, ((k, rows), c) in enumerate(zip(blocks, counts, strict=True)):
-            if A > 1 and not bool(sure[j, :c].all()):
-                parts.append(self.controllers[k].act_index(rows))  # exact, as alone
-                self.fallbacks += 1
-            else:
-                parts.append(index[j, :c].numpy())
-        return np.concatenate(parts)
+        nets = np.array([k for k, _ in blocks], np.int64)
+        offsets = np.concatenate([[0], np.cumsum([len(rows) for _, rows in blocks])])
+        obs = np.ascontiguousarray(observations, dtype=np.float64)
+        index = np.empty(len(obs), np.int64)
+        sure = np.empty(len(blocks), np.bool_)
+        stacked_greedy(
+            obs, offsets, nets, self.W_obs, self.pre_act, self.W, self.b, self.widths,
+            self.codes, self.bound_obs, self.bound_const, index, sure,
+        )  # fmt: skip
+        self.blocks_run += len(blocks)
+        for j in np.flatnonzero(~sure):
+            k, rows = blocks[j]
+            index[offsets[j] : offsets[j + 1]] = self.controllers[k].act_index(rows)  # as alone
+            self.fallbacks += 1
+        return index
