@@ -22,11 +22,12 @@ import numpy as np
 import torch
 
 from loopfit.bench.scripts import nfq_mountaincar, quadrotor_study
+from loopfit.control.baselines import lqr_design
 from loopfit.experiment import LearnConfig, learn
 from loopfit.experiment.rundir import environment_info
 from loopfit.learn import MLP, MLPSpec, RpropConfig, RpropFitter
 from loopfit.learn.nfq import GreedyQController
-from loopfit.metrics import evaluate
+from loopfit.metrics import evaluate, evaluate_many
 from loopfit.plants.mountain_car import MountainCar
 from loopfit.plants.quadrotor import Quadrotor
 from loopfit.tasks import Box, make_task
@@ -103,6 +104,83 @@ def evaluation_timing(repeats: int) -> dict:
         evaluate(task, controller)
         times.append(time.perf_counter() - start)
     return {"starts": task.n_test_starts, "cycles": task.test_cycles, "seconds": min(times)}
+
+
+def bang_bang_q_network(gains: np.ndarray, sharpness: float = 20.0) -> MLP:
+    """A 5-5-5-1 Q network whose greedy cart-pole action is 10 N * sign(gains . o).
+
+    Layer 1: p = sigma(M g.o) ~ [g.o > 0], q = sigma(2 a / 10 N) ~ [a > 0]; layer 2 the two
+    mismatches [p and not q], [q and not p]; the output is high (costly) on a mismatch. With
+    LQR gains it succeeds on the regulator and chatters on the switching surface g.o = 0,
+    where the two actions nearly tie: the hard case for a batched forward.
+    """
+    net = MLP(MLPSpec(5, (5, 5)))
+    net.theta.zero_()
+    (W1, _), (W2, b2), (W3, b3) = net.layers()
+    W1[0, :4] = torch.as_tensor(sharpness * np.asarray(gains), dtype=torch.float32)
+    W1[1, 4] = 2.0
+    W2[0, 0], W2[0, 1], b2[0] = 20.0, -20.0, -10.0
+    W2[1, 0], W2[1, 1], b2[1] = -20.0, 20.0, -10.0
+    W3[0, 0], W3[0, 1], b3[0] = 10.0, 10.0, -5.0
+    return net
+
+
+def batched_evaluation_timing(n_policies: int = 20, n_starts: int | None = None) -> list[dict]:
+    """K = ``n_policies`` greedy 5-5-5-1 policies on the regulator's test set (1000 starts x
+    3000 cycles): one by one (:func:`evaluate`) and all at once (:func:`evaluate_many`), same
+    process, evaluations checked equal field by field.
+
+    Two sets: random networks with the working set widened (no episode fails, every step is
+    done, as :func:`evaluation_timing`), and bang-bang networks of reweighted LQR gains
+    (:func:`bang_bang_q_network`) on the task itself, which all succeed, run all 3000 cycles
+    and nearly tie often (the rows the batched forward must recompute per network).
+    """
+    task = make_task("cartpole-regulator")
+    wide = dataclasses.replace(task, working=Box((-np.inf,) * 4, (np.inf,) * 4))
+    rng = np.random.default_rng(0)
+    lqr = -lqr_design(task).K.ravel()
+    sets = {
+        "random, working set widened": (
+            wide,
+            [MLP(MLPSpec(5, (5, 5)), torch.Generator().manual_seed(s)) for s in range(n_policies)],
+        ),
+        "bang-bang LQR, all succeed": (
+            task,
+            [
+                bang_bang_q_network(lqr * rng.uniform(0.8, 1.25, 4), rng.uniform(5, 50))
+                for _ in range(n_policies)
+            ],
+        ),
+    }
+    starts = task.test_start_states(n_starts)
+    evaluate(
+        wide,
+        GreedyQController(sets["random, working set widened"][1][0], task.actions),
+        starts[:10],
+        cycles=10,
+    )  # compile the kernel
+    rows = []
+    for name, (t, nets) in sets.items():
+        policies = [GreedyQController(net, task.actions) for net in nets]
+        start = time.perf_counter()
+        alone = [evaluate(t, p, starts, stop_on_failure=True) for p in policies]
+        one_by_one = time.perf_counter() - start
+        start = time.perf_counter()
+        together = evaluate_many(t, policies, starts, stop_on_failure=True)
+        batched = time.perf_counter() - start
+        rows.append(
+            {
+                "policies": name,
+                "k": len(policies),
+                "starts": len(starts),
+                "cycles": t.test_cycles,
+                "successes": sum(e.success for e in alone),
+                "one_by_one_s": one_by_one,
+                "batched_s": batched,
+                "equal": together == alone,
+            }
+        )
+    return rows
 
 
 def _timed(plant_class: type, compiled: bool, run) -> float:
@@ -235,7 +313,27 @@ def table(result: dict) -> str:
             "each learning run's metrics with both steps equal to the bit: "
             + ("yes" if all(equal) else "**no**"),
         ]
+    lines += _batched_table(result.get("batched_evaluation"))
     return "\n".join(lines)
+
+
+def _batched_table(rows: list[dict] | None) -> list[str]:
+    """The section of :func:`batched_evaluation_timing` (absent from results before
+    2026-12-19)."""
+    if not rows:
+        return []
+    lines = [
+        "",
+        "| K policies, test set | successes | one by one [s] | batched [s] | speed-up | equal |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['k']} {r['policies']}, {r['starts']} starts x {r['cycles']} cycles | "
+            f"{r['successes']} | {r['one_by_one_s']:.1f} | {r['batched_s']:.1f} | "
+            f"{r['one_by_one_s'] / r['batched_s']:.1f}x | {'yes' if r['equal'] else '**no**'} |"
+        )
+    return lines
 
 
 def main() -> None:
@@ -258,6 +356,7 @@ def main() -> None:
         "evaluation": evaluation_timing(1 if args.quick else 3),
         "mountaincar": mountaincar_timing(3 if args.quick else 40),
         "quadrotor": quadrotor_timing(2 if args.quick else 25),
+        "batched_evaluation": batched_evaluation_timing(*((3, 100) if args.quick else (20,))),
     }
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / ("speed-quick.json" if args.quick else "speed.json")).write_text(
