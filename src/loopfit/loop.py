@@ -232,8 +232,8 @@ def run_episodes(
         x_next = plant.step(x, applied)
         outcome = task.outcome(x, u, x_next)
         cost = outcome.cost
-        finite = np.all(np.isfinite(x_next), axis=1) & np.isfinite(cost)
-        if not finite.all():
+        if not (np.isfinite(x_next).all() and np.isfinite(cost).all()):
+            finite = np.all(np.isfinite(x_next), axis=1) & np.isfinite(cost)
             bad = int(np.flatnonzero(~finite)[0])
             raise FloatingPointError(
                 f"episode {first_episode_id + int(ids[bad])}, cycle {t}: the state or cost became "
@@ -258,10 +258,16 @@ def run_episodes(
                 )
             )
 
-        outside[ids] += ~in_goal
-        touched[ids] |= in_goal | goal_next
-        total_cost[ids] += cost
-        length[ids] += 1
+        if len(ids) == B:  # no episode has ended yet: whole arrays, no gather and scatter
+            outside += ~in_goal
+            touched |= in_goal | goal_next
+            total_cost += cost
+            length += 1
+        else:
+            outside[ids] += ~in_goal
+            touched[ids] |= in_goal | goal_next
+            total_cost[ids] += cost
+            length[ids] += 1
         if record_transitions:
             parts.append(
                 dict(
