@@ -65,7 +65,8 @@ def _activate(h: np.ndarray, n: int, code: int) -> None:
 @numba.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def stacked_greedy(
     obs: np.ndarray,
-    offsets: np.ndarray,
+    lows: np.ndarray,
+    highs: np.ndarray,
     nets: np.ndarray,
     W_obs: np.ndarray,
     pre_act: np.ndarray,
@@ -78,7 +79,7 @@ def stacked_greedy(
     index: np.ndarray,
     sure: np.ndarray,
 ) -> None:
-    """Greedy actions of row blocks ``obs[offsets[j]:offsets[j+1]]`` under network ``nets[j]``.
+    """Greedy actions of row blocks ``obs[lows[j]:highs[j]]`` under network ``nets[j]``.
 
     obs (N, d) float64, rounded to float32 here as the torch networks round them; W_obs
     (K, d, H1) and pre_act (K, A, H1) the first layer split as in ``StateActionQ``; W (L-1,
@@ -92,7 +93,7 @@ def stacked_greedy(
     n_later = W.shape[0]
     R_max = 0
     for j in range(len(nets)):
-        R_max = max(R_max, offsets[j + 1] - offsets[j])
+        R_max = max(R_max, highs[j] - lows[j])
     H_max = max(H1, W.shape[2])
     o_t = np.empty((d, R_max))
     base = np.empty((H1, R_max))
@@ -101,7 +102,7 @@ def stacked_greedy(
     q = np.empty((A, R_max))
     delta = np.empty(R_max)
     for j in range(len(nets)):
-        k, lo, R = nets[j], offsets[j], offsets[j + 1] - offsets[j]
+        k, lo, R = nets[j], lows[j], highs[j] - lows[j]
         for i in range(d):
             for r in range(R):
                 o_t[i, r] = np.float64(np.float32(obs[lo + r, i]))

@@ -565,6 +565,7 @@ class GreedyQStack(StackedDiscreteController):
         self.bound_obs, self.bound_const = self.SAFETY * v, self.SAFETY * c + FLOAT64_ERROR
         self.fallbacks = 0  # blocks recomputed one by one (a near tie), for benchmarks
         self.blocks_run = 0
+        self._skip = np.zeros(len(self.controllers), np.int64)
 
     def _error_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(v (K, d), c (K,)): |Q_float32 - Q_exact| <= v . |o| + c for every action of a
@@ -588,22 +589,41 @@ class GreedyQStack(StackedDiscreteController):
         v = (_gamma(d) + u) * np.einsum("kdh,kh->kd", W_obs, G[:, 0, :])
         return v * (1 + 1e-6), const[:, 0] * (1 + 1e-6)
 
+    RETRY_CYCLES = 50
+
+    def reset(self, n_episodes: int) -> None:
+        super().reset(n_episodes)
+        self._skip = np.zeros(len(self.controllers), np.int64)  # cycles to go one by one
+
     def act_index(self, observations: np.ndarray) -> np.ndarray:
+        """The blocks' greedy actions: compiled and certified, else per network (bit-exact).
+
+        A block that needed its own network (a near tie, or an error bound grown with
+        diverging states) goes straight to it for the next :attr:`RETRY_CYCLES` cycles.
+        """
         blocks = self.blocks(observations)
         if not blocks:
             return np.zeros(0, np.int64)
-        nets = np.array([k for k, _ in blocks], np.int64)
-        offsets = np.concatenate([[0], np.cumsum([len(rows) for _, rows in blocks])])
-        obs = np.ascontiguousarray(observations, dtype=np.float64)
-        index = np.empty(len(obs), np.int64)
-        sure = np.empty(len(blocks), np.bool_)
-        stacked_greedy(
-            obs, offsets, nets, self.W_obs, self.pre_act, self.W, self.b, self.widths,
-            self.codes, self.bound_obs, self.bound_const, index, sure,
-        )  # fmt: skip
-        self.blocks_run += len(blocks)
+        bounds = np.concatenate([[0], np.cumsum([len(rows) for _, rows in blocks])])
+        index = np.empty(bounds[-1], np.int64)
+        ks = np.array([k for k, _ in blocks], np.int64)
+        fast = self._skip[ks] == 0
+        self._skip[ks[~fast]] -= 1
+        sure = np.zeros(len(blocks), np.bool_)
+        if fast.any():
+            obs = np.ascontiguousarray(observations, dtype=np.float64)
+            j = np.flatnonzero(fast)
+            certain = np.empty(len(j), np.bool_)
+            stacked_greedy(
+                obs, bounds[j], bounds[j + 1], ks[j], self.W_obs, self.pre_act, self.W, self.b,
+                self.widths, self.codes, self.bound_obs, self.bound_const, index, certain,
+            )  # fmt: skip
+            sure[j] = certain
+            self.blocks_run += len(j)
         for j in np.flatnonzero(~sure):
             k, rows = blocks[j]
-            index[offsets[j] : offsets[j + 1]] = self.controllers[k].act_index(rows)  # as alone
-            self.fallbacks += 1
+            index[bounds[j] : bounds[j + 1]] = self.controllers[k].act_index(rows)  # as alone
+            if fast[j]:
+                self.fallbacks += 1
+                self._skip[k] = self.RETRY_CYCLES
         return index

@@ -153,12 +153,10 @@ def batched_evaluation_timing(n_policies: int = 20, n_starts: int | None = None)
         ),
     }
     starts = task.test_start_states(n_starts)
-    evaluate(
-        wide,
-        GreedyQController(sets["random, working set widened"][1][0], task.actions),
-        starts[:10],
-        cycles=10,
-    )  # compile the kernel
+    warm = [
+        GreedyQController(net, task.actions) for net in sets["random, working set widened"][1][:2]
+    ]
+    evaluate_many(wide, warm, starts[:10], cycles=10)  # compile the kernels
     rows = []
     for name, (t, nets) in sets.items():
         policies = [GreedyQController(net, task.actions) for net in nets]
