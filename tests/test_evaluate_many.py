@@ -64,7 +64,7 @@ def test_grouped_episode_statistics_equal_one_by_one_episode_for_episode():
         part = grouped[k * 40 : (k + 1) * 40]
         for name in ("length", "failed", "ended_in_goal", "cycles_outside_goal", "total_cost"):
             np.testing.assert_array_equal(getattr(part, name), getattr(one, name), err_msg=name)
-    assert stack.fallbacks > 0  # the near ties at g.o = 0 were recomputed one by one
+    assert stack.blocks_run > 0  # the compiled pass ran (and was certified or redone)
 
 
 def test_greedy_q_stack_gives_each_block_its_networks_actions_to_the_bit():
@@ -78,7 +78,7 @@ def test_greedy_q_stack_gives_each_block_its_networks_actions_to_the_bit():
     stack.reset(sum(sizes))
     rng = np.random.default_rng(0)
     obs = rng.normal(size=(sum(sizes), 4)) * [1.0, 2.0, 0.2, 1.0]
-    obs[:50] = 0.0  # exact ties in the bang-bang networks
+    obs[-100:-50] = 0.0  # g.o = 0: the last bang-bang network's actions tie exactly
     index = stack.act_index(obs)
     start = 0
     for p, n in zip(policies, sizes, strict=True):
@@ -87,6 +87,7 @@ def test_greedy_q_stack_gives_each_block_its_networks_actions_to_the_bit():
                 index[start : start + n], p.act_index(obs[start : start + n])
             )
         start += n
+    assert stack.fallbacks >= 1  # the block with the ties went to its own network
 
 
 def test_mixed_controllers_stack_generically_and_equal_one_by_one():

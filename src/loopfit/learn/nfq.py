@@ -26,7 +26,7 @@ import torch
 
 from loopfit.control.base import Controller, DiscreteController, StackedDiscreteController
 from loopfit.data.transitions import Transitions
-from loopfit.learn._kernels import ACTIVATION_CODES, FLOAT64_ERROR, stacked_greedy
+from loopfit.learn._kernels import ACTIVATION_CODES, stacked_greedy
 from loopfit.learn.base import (
     BatchLearner,
     bootstrapped_targets,
@@ -510,15 +510,6 @@ class GreedyQController(DiscreteController):
         return GreedyQStack(list(controllers), sizes)  # type: ignore[arg-type]
 
 
-_U32 = 2.0**-24  # unit roundoff of float32
-
-
-def _gamma(n: int) -> float:
-    """Higham's gamma_n = n u / (1 - n u): the relative error bound of an n-term float32 dot
-    product in any summation order, with or without FMA (Higham 2002, sect. 3.1)."""
-    return n * _U32 / (1 - n * _U32)
-
-
 class GreedyQStack(StackedDiscreteController):
     """K greedy-Q controllers over consecutive row blocks, their networks in one compiled pass.
 
@@ -527,12 +518,12 @@ class GreedyQStack(StackedDiscreteController):
     :func:`loopfit.learn._kernels.stacked_greedy` in float64, which rounds differently from
     torch's float32 ``mm`` (as ``torch.bmm`` over stacked weights also does: about 10 % of the
     Q values differ in the last bit), so a near tie could flip an action. Each row is therefore
-    certified: a forward error bound delta (Higham 2002, sect. 3.1: each layer's sum within
-    gamma_n of exact in any order and with FMA or not, each activation within 4 u of exact,
-    their slopes at most 1/4 (sigmoid) or 1 (tanh); times 2 for safety) bounds |Q_float32 -
-    Q_exact| per row; where the best action's lead is not above 2 delta in some row of a
-    block, that block is recomputed by its own controller on exactly the rows it sees alone.
-    The actions are thus those of the K controllers one by one, to the bit.
+    certified: the kernel carries a forward error bound of the float32 evaluation through the
+    layers (Higham 2002, sect. 3.1, with the activations' slopes at the row's own values, so
+    saturated units pass no error on), and where some row's best action does not lead by
+    more than :attr:`SAFETY` times the bounds, that block is recomputed by its own controller
+    on exactly the rows it sees alone. The actions are thus those of the K controllers one by
+    one, to the bit.
     """
 
     SAFETY = 2.0
@@ -561,33 +552,9 @@ class GreedyQStack(StackedDiscreteController):
         self.b = self.b[:L]
         self.widths = np.array(widths, np.int64)
         self.codes = np.array([ACTIVATION_CODES[a] for a in self.activations], np.int64)
-        v, c = self._error_bounds()
-        self.bound_obs, self.bound_const = self.SAFETY * v, self.SAFETY * c + FLOAT64_ERROR
         self.fallbacks = 0  # blocks recomputed one by one (a near tie), for benchmarks
         self.blocks_run = 0
         self._skip = np.zeros(len(self.controllers), np.int64)
-
-    def _error_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """(v (K, d), c (K,)): |Q_float32 - Q_exact| <= v . |o| + c for every action of a
-        row o, for the float32 evaluation of :class:`StateActionQ` from its own constants."""
-        u = _U32
-        slope = {"sigmoid": 0.25, "tanh": 1.0}
-        eps = 4 * u  # one activation evaluation (|h| <= 1)
-        W_obs = np.abs(self.W_obs)  # (K, d, H1)
-        d = W_obs.shape[1]
-        P = np.abs(self.pre_act).max(axis=1)  # (K, H1)
-        # layer 1: delta z1 <= (gamma_d + u) |o| |W_obs| + u P (the matmul, then the add)
-        s0 = slope[self.activations[0]]
-        G = np.einsum("kh,hj->khj", np.full_like(P, s0), np.eye(P.shape[1]))  # d h1 / d z1
-        const = s0 * u * P + eps  # the o-free part of delta h1, (K, H1)
-        for m, act in enumerate(self.activations[1:]):
-            n_in, n_out = self.widths[m], self.widths[m + 1]
-            W = np.abs(self.W[m][:, :n_out, :n_in])  # (K, out, in)
-            c_l = _gamma(n_in + 1) * (W.sum(2) + np.abs(self.b[m][:, :n_out]))  # |h| <= 1
-            const = slope[act] * (np.einsum("koi,ki->ko", W, const) + c_l) + eps
-            G = slope[act] * np.einsum("koi,kij->koj", W, G)  # (K, out, H1)
-        v = (_gamma(d) + u) * np.einsum("kdh,kh->kd", W_obs, G[:, 0, :])
-        return v * (1 + 1e-6), const[:, 0] * (1 + 1e-6)
 
     RETRY_CYCLES = 50
 
@@ -616,7 +583,7 @@ class GreedyQStack(StackedDiscreteController):
             certain = np.empty(len(j), np.bool_)
             stacked_greedy(
                 obs, bounds[j], bounds[j + 1], ks[j], self.W_obs, self.pre_act, self.W, self.b,
-                self.widths, self.codes, self.bound_obs, self.bound_const, index, certain,
+                self.widths, self.codes, self.SAFETY, index, certain,
             )  # fmt: skip
             sure[j] = certain
             self.blocks_run += len(j)
