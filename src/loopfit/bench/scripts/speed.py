@@ -144,7 +144,7 @@ def batched_evaluation_timing(n_policies: int = 20, n_starts: int | None = None)
             wide,
             [MLP(MLPSpec(5, (5, 5)), torch.Generator().manual_seed(s)) for s in range(n_policies)],
         ),
-        "bang-bang LQR, all succeed": (
+        "bang-bang, reweighted LQR gains": (
             task,
             [
                 bang_bang_q_network(lqr * rng.uniform(0.8, 1.25, 4), rng.uniform(5, 50))
