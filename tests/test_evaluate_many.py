@@ -117,7 +117,7 @@ def test_each_policy_sees_the_noise_it_sees_alone(name):
         GreedyQController(MLP(spec, torch.Generator().manual_seed(s)), task.actions)
         for s in range(3)
     ]
-    assert n_actions >= 2
+    assert n_actions >= 2  # pole-balance: 3 actions
     starts = task.test_start_states(25)
     for stop in (False, True):
         alone = [evaluate(task, p, starts, 300, stop) for p in policies]
@@ -139,3 +139,16 @@ def test_stacking_rejects_what_cannot_be_one_closed_loop():
     with pytest.raises(ValueError, match="one Generator per group"):
         run_episodes(task, c, starts, 5, groups=[2, 2], rng=np.random.default_rng(0))
     assert evaluate_many(task, [], starts, 5) == []
+
+
+def test_a_goal_terminal_task_equals_one_by_one():
+    task = make_task("mountaincar")  # TG: episodes end at the goal, rows drop out unevenly
+    assert task.terminate_at_goal
+    policies = [
+        GreedyQController(MLP(MLPSpec(3, (5, 5)), torch.Generator().manual_seed(s)), task.actions)
+        for s in range(4)
+    ]
+    starts = task.test_start_states(50)
+    for stop in (False, True):
+        alone = [evaluate(task, p, starts, stop_on_failure=stop) for p in policies]
+        assert evaluate_many(task, policies, starts, stop_on_failure=stop) == alone
