@@ -24,8 +24,9 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 import torch
 
-from loopfit.control.base import DiscreteController
+from loopfit.control.base import Controller, DiscreteController, StackedDiscreteController
 from loopfit.data.transitions import Transitions
+from loopfit.learn._kernels import ACTIVATION_CODES, stacked_greedy
 from loopfit.learn.base import (
     BatchLearner,
     bootstrapped_targets,
@@ -553,3 +554,110 @@ class GreedyQController(DiscreteController):
 
     def act_index(self, observations: np.ndarray) -> np.ndarray:
         return self._q(observations).argmin(dim=1).numpy()
+
+    @classmethod
+    def stacked(cls, controllers: Sequence[Controller], sizes: Sequence[int]) -> Controller | None:
+        """:class:`GreedyQStack` for K plain greedy-Q controllers of one network form (action
+        as input, one topology, sigmoid or tanh layers, one action set); else ``None``."""
+        if not all(type(c) is GreedyQController for c in controllers):
+            return None
+        first = controllers[0]
+        assert isinstance(first, GreedyQController)
+        for c in controllers:
+            assert isinstance(c, GreedyQController)
+            if (
+                len(c.nets) != 1
+                or not isinstance(c._q, StateActionQ)
+                or c.net.spec.topology != first.net.spec.topology
+                or c.net.spec.activations() != first.net.spec.activations()
+                or not set(c.net.spec.activations()) <= {"sigmoid", "tanh"}
+                or not np.array_equal(c.actions, first.actions)
+            ):
+                return None
+        return GreedyQStack(list(controllers), sizes)  # type: ignore[arg-type]
+
+
+class GreedyQStack(StackedDiscreteController):
+    """K greedy-Q controllers over consecutive row blocks, their networks in one compiled pass.
+
+    How K policies are evaluated at once (:func:`loopfit.metrics.evaluate_many`). The K
+    networks' :class:`StateActionQ` constants (float32, as each uses them alone) run through
+    :func:`loopfit.learn._kernels.stacked_greedy` in float64, which rounds differently from
+    torch's float32 ``mm`` (as ``torch.bmm`` over stacked weights also does: about 10 % of the
+    Q values differ in the last bit), so a near tie could flip an action. Each row is therefore
+    certified: the kernel carries a forward error bound of the float32 evaluation through the
+    layers (Higham 2002, sect. 3.1, with the activations' slopes at the row's own values, so
+    saturated units pass no error on), and where some row's best action does not lead by
+    more than :attr:`SAFETY` times the bounds, that block is recomputed by its own controller
+    on exactly the rows it sees alone. The actions are thus those of the K controllers one by
+    one, to the bit.
+    """
+
+    SAFETY = 2.0
+
+    def __init__(self, controllers: Sequence[GreedyQController], sizes: Sequence[int]) -> None:
+        super().__init__(controllers, sizes)
+        qs = [c._q for c in controllers]
+        if not all(isinstance(q, StateActionQ) for q in qs):
+            raise ValueError("GreedyQStack needs networks with the action as an input")
+        self.n_actions = qs[0].n_actions  # type: ignore[union-attr]
+        self.activations = list(qs[0].activations)  # type: ignore[union-attr]
+        f64 = np.float64
+        self.W_obs = np.stack([q.W_obs.numpy() for q in qs]).astype(f64)  # type: ignore[union-attr]
+        self.pre_act = np.stack([q.pre_act[0].numpy() for q in qs]).astype(f64)  # type: ignore[union-attr]
+        later = [[(W.T.numpy(), b.numpy()) for W, b in q.rest] for q in qs]  # type: ignore[union-attr]
+        widths = [self.W_obs.shape[2]] + [W.shape[0] for W, _ in later[0]]
+        h_max = max(widths)
+        K, L = len(qs), len(later[0])
+        self.W = np.zeros((max(L, 1), K, h_max, h_max))
+        self.b = np.zeros((max(L, 1), K, h_max))
+        for k, layers in enumerate(later):
+            for m, (W, b) in enumerate(layers):
+                self.W[m, k, : W.shape[0], : W.shape[1]] = W
+                self.b[m, k, : len(b)] = b
+        self.W = self.W[:L]
+        self.b = self.b[:L]
+        self.widths = np.array(widths, np.int64)
+        self.codes = np.array([ACTIVATION_CODES[a] for a in self.activations], np.int64)
+        self.fallbacks = 0  # blocks recomputed one by one (a near tie), for benchmarks
+        self.blocks_run = 0
+        self._skip = np.zeros(len(self.controllers), np.int64)
+
+    RETRY_CYCLES = 50
+
+    def reset(self, n_episodes: int) -> None:
+        super().reset(n_episodes)
+        self._skip = np.zeros(len(self.controllers), np.int64)  # cycles to go one by one
+
+    def act_index(self, observations: np.ndarray) -> np.ndarray:
+        """The blocks' greedy actions: compiled and certified, else per network (bit-exact).
+
+        A block that needed its own network (a near tie, or an error bound grown with
+        diverging states) goes straight to it for the next :attr:`RETRY_CYCLES` cycles.
+        """
+        blocks = self.blocks(observations)
+        if not blocks:
+            return np.zeros(0, np.int64)
+        bounds = np.concatenate([[0], np.cumsum([len(rows) for _, rows in blocks])])
+        index = np.empty(bounds[-1], np.int64)
+        ks = np.array([k for k, _ in blocks], np.int64)
+        fast = self._skip[ks] == 0
+        self._skip[ks[~fast]] -= 1
+        sure = np.zeros(len(blocks), np.bool_)
+        if fast.any():
+            obs = np.ascontiguousarray(observations, dtype=np.float64)
+            j = np.flatnonzero(fast)
+            certain = np.empty(len(j), np.bool_)
+            stacked_greedy(
+                obs, bounds[j], bounds[j + 1], ks[j], self.W_obs, self.pre_act, self.W, self.b,
+                self.widths, self.codes, self.SAFETY, index, certain,
+            )  # fmt: skip
+            sure[j] = certain
+            self.blocks_run += len(j)
+        for j in np.flatnonzero(~sure):
+            k, rows = blocks[j]
+            index[bounds[j] : bounds[j + 1]] = self.controllers[k].act_index(rows)  # as alone
+            if fast[j]:
+                self.fallbacks += 1
+                self._skip[k] = self.RETRY_CYCLES
+        return index
