@@ -33,7 +33,7 @@ from loopfit.experiment.rundir import LearnSummary
 from loopfit.learn.fitting import FitResult, RpropFitter
 from loopfit.learn.network import MLP
 from loopfit.learn.nfq import NFQ, FitJob
-from loopfit.metrics import Evaluation, evaluate
+from loopfit.metrics import Evaluation, evaluate_many
 from loopfit.tasks.base import Task
 
 
@@ -171,13 +171,9 @@ def evaluate_round(trials: Sequence[Trial]) -> list[Evaluation | None]:
 def evaluate_together(
     task: Task, controllers: Sequence[Controller], starts: np.ndarray, stop_on_failure: bool
 ) -> list[Evaluation]:
-    """The test of every controller on ``task`` from ``starts`` (as
-    :func:`loopfit.metrics.evaluate`'s)."""
-    # loopfit.metrics.evaluate_many(task, controllers, starts, stop_on_failure=...) plugs in here
-    return [
-        evaluate(task, controller, starts, stop_on_failure=stop_on_failure)
-        for controller in controllers
-    ]
+    """The test of every controller on ``task`` from ``starts``, in one closed loop
+    (:func:`loopfit.metrics.evaluate_many`; each result equals its own ``evaluate``)."""
+    return evaluate_many(task, controllers, starts, stop_on_failure=stop_on_failure)
 
 
 # -- a summary over seeds -----------------------------------------------------------------
