@@ -6,16 +6,25 @@ library: initial step 0.1, eta+ 1.2, eta- 0.5, step bounds [1e-6, 50], no weight
 
 The gradient of the summed squared error is computed by hand in a (features, patterns) layout
 over the flat parameter vector of :class:`~loopfit.learn.network.MLP` (why: docs/design-notes.md).
+
+``fit_many`` fits K independent networks (one per trial, each with its own patterns, input
+scaling and, for Adam, shuffling) as one computation: parameters (K, P), one compiled gradient
+pass over all K pattern sets (:mod:`loopfit.learn._fit_kernel`), one optimiser step for all
+(Rprop and Adam are elementwise, so every weight keeps its own step size or moments). Each
+network gets the fit it would get alone in ``fit_many``; ``fit`` stays the torch path of the
+recorded results, which ``fit_many`` matches to float32 rounding, not bit for bit.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import torch
 
-from loopfit.learn.network import MLP, activate_
+from loopfit.learn import _fit_kernel
+from loopfit.learn.network import MLP, MLPSpec, activate_
 from loopfit.progress import track
 
 
@@ -111,6 +120,36 @@ class RpropFitter:
                 optimizer.step()
             final = _mean_squared_error(weights, activations, zt, yt, mt)
         return FitResult(initial, final, cfg.epochs)
+
+    def fit_many(
+        self, nets: Sequence[MLP], inputs: Sequence[np.ndarray], targets: Sequence[np.ndarray]
+    ) -> list[FitResult]:
+        """Fit every ``nets[k]`` to ``(inputs[k], targets[k])`` as :meth:`fit` would, all in
+        one batched computation (nets grouped by spec); the nets are updated in place."""
+        return _by_spec(nets, inputs, targets, self._fit_group)
+
+    def _fit_group(self, nets: Sequence[MLP], batch: PatternBatch) -> list[FitResult]:
+        cfg = self.config
+        gradient = BatchedGradient(nets)
+        param = torch.nn.Parameter(gradient.theta)  # shares storage with the kernel's view
+        optimizer = torch.optim.Rprop(
+            [param],
+            lr=cfg.delta0,
+            etas=(cfg.eta_minus, cfg.eta_plus),
+            step_sizes=(cfg.delta_min, cfg.delta_max),
+            foreach=False,
+        )
+        decay = torch.as_tensor(cfg.weight_decay * batch.counts, dtype=torch.float32)[:, None]
+        with torch.no_grad():
+            initial = gradient.mean_squared_errors(batch)
+            for _ in track(range(cfg.epochs), "fitting many (Rprop epochs)"):
+                gradient(batch)
+                if cfg.weight_decay:
+                    gradient.grad.addcmul_(param.data, decay)
+                param.grad = gradient.grad
+                optimizer.step()
+            final = gradient.mean_squared_errors(batch)
+        return gradient.write_back(nets, initial, final, cfg.epochs)
 
 
 def _prepare(
@@ -215,6 +254,173 @@ class AdamFitter:
                     optimizer.step()
             final = _mean_squared_error(weights, activations, zt, yt, mt)
         return FitResult(initial, final, cfg.epochs)
+
+    def fit_many(
+        self,
+        nets: Sequence[MLP],
+        inputs: Sequence[np.ndarray],
+        targets: Sequence[np.ndarray],
+        generators: Sequence[torch.Generator] | None = None,
+    ) -> list[FitResult]:
+        """Fit every ``nets[k]`` to ``(inputs[k], targets[k])`` with minibatch Adam, all in one
+        batched computation (nets grouped by spec); the nets are updated in place.
+
+        ``generators[k]`` shuffles network k's patterns (each network draws its own
+        permutation per epoch, as :meth:`fit` does with the fitter's generator); by default
+        one child generator per network, seeded from the fitter's generator.
+        """
+        if generators is None:
+            seeds = torch.randint(2**62, (len(nets),), generator=self.generator).tolist()
+            generators = [torch.Generator().manual_seed(seed) for seed in seeds]
+        if len(generators) != len(nets):
+            raise ValueError(f"need one generator per network, got {len(generators)}")
+        by_net = {id(net): g for net, g in zip(nets, generators, strict=True)}
+
+        def fit_group(group: Sequence[MLP], batch: PatternBatch) -> list[FitResult]:
+            return self._fit_group(group, batch, [by_net[id(net)] for net in group])
+
+        return _by_spec(nets, inputs, targets, fit_group)
+
+    def _fit_group(
+        self, nets: Sequence[MLP], batch: PatternBatch, generators: Sequence[torch.Generator]
+    ) -> list[FitResult]:
+        cfg = self.config
+        gradient = BatchedGradient(nets)
+        params = [torch.nn.Parameter(row) for row in gradient.theta]  # views of the rows
+        grads = list(gradient.grad)
+        optimizer = torch.optim.Adam(params, lr=cfg.learning_rate, foreach=True)
+        minibatch = batch.buffer(cfg.batch_size)
+        steps = -(-batch.counts // cfg.batch_size)  # minibatches per epoch, per network
+        with torch.no_grad():
+            initial = gradient.mean_squared_errors(batch)
+            for _ in track(range(cfg.epochs), "fitting many (Adam epochs)"):
+                order = batch.permutations(generators)
+                for step in range(int(steps.max())):
+                    batch.gather(order, step * cfg.batch_size, minibatch)
+                    gradient(minibatch)
+                    gradient.grad.div_(torch.from_numpy(gradient.weight).clamp(min=1.0)[:, None])
+                    for p, g, active in zip(params, grads, steps > step, strict=True):
+                        p.grad = g if active else None
+                    optimizer.step()
+            final = gradient.mean_squared_errors(batch)
+        return gradient.write_back(nets, initial, final, cfg.epochs)
+
+
+@dataclass(frozen=True)
+class PatternBatch:
+    """K pattern sets in the layout of :func:`loopfit.learn._fit_kernel.gradient_kernel`.
+
+    ``data`` (K, inputs + 2 outputs, N_max) float32 holds, per network, its normalised inputs,
+    its targets (0 where missing) and the target mask (1 where a target exists) for its first
+    ``counts[k]`` patterns; the rest is padding that is never read.
+    """
+
+    data: np.ndarray
+    counts: np.ndarray
+    inputs: int
+    outputs: int
+
+    @classmethod
+    def stack(
+        cls, nets: Sequence[MLP], inputs: Sequence[np.ndarray], targets: Sequence[np.ndarray]
+    ) -> PatternBatch:
+        """Validate (as :meth:`RpropFitter.fit` does) and normalise each net's patterns."""
+        spec = nets[0].spec
+        prepared = [_prepare(net, x, y) for net, x, y in zip(nets, inputs, targets, strict=True)]
+        counts = np.array([len(x) for x, _, _ in prepared], dtype=np.int64)
+        rows = spec.inputs + 2 * spec.outputs
+        data = np.zeros((len(nets), rows, int(counts.max())), dtype=np.float32)
+        for k, (net, (x, y, mask)) in enumerate(zip(nets, prepared, strict=True)):
+            n, o = counts[k], spec.inputs + spec.outputs
+            data[k, : spec.inputs, :n] = net.normalise(x).T.numpy()
+            data[k, spec.inputs : o, :n] = y.T.numpy()
+            data[k, o:, :n] = 1.0 if mask is None else mask.T.numpy()
+        return cls(data, counts, spec.inputs, spec.outputs)
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Views (inputs, targets, mask) of ``data``."""
+        o = self.inputs + self.outputs
+        return self.data[:, : self.inputs], self.data[:, self.inputs : o], self.data[:, o:]
+
+    def buffer(self, size: int) -> PatternBatch:
+        """An empty batch of the same shape for minibatches of at most ``size`` patterns."""
+        data = np.zeros((*self.data.shape[:2], size), dtype=np.float32)
+        return PatternBatch(data, np.zeros_like(self.counts), self.inputs, self.outputs)
+
+    def permutations(self, generators: Sequence[torch.Generator]) -> np.ndarray:
+        """(K, N_max) int64: row k a random order of network k's patterns (then zeros)."""
+        order = np.zeros((len(self.counts), self.data.shape[2]), dtype=np.int64)
+        for k, (n, generator) in enumerate(zip(self.counts, generators, strict=True)):
+            order[k, :n] = torch.randperm(int(n), generator=generator).numpy()
+        return order
+
+    def gather(self, order: np.ndarray, start: int, out: PatternBatch) -> None:
+        """Patterns ``order[k, start : start + B]`` of each network into ``out`` (B: its size)."""
+        stop = np.minimum(self.counts, start + out.data.shape[2])
+        _fit_kernel.gather_columns(self.data, order, start, stop, out.data, out.counts)
+
+
+class BatchedGradient:
+    """The half squared error's gradient of K networks of one spec, parameters (K, P).
+
+    ``theta`` and ``grad`` are (K, P) float32 tensors (``theta`` starts as a copy of the
+    nets' parameters); calling it on a :class:`PatternBatch` fills ``grad``, and ``sse`` /
+    ``weight`` (K,) with the summed squared errors and the number of targets.
+    """
+
+    def __init__(self, nets: Sequence[MLP]) -> None:
+        spec = nets[0].spec
+        self.kernel = _fit_kernel.gradient_kernel(spec.topology, tuple(spec.activations()))
+        self.theta = torch.stack([net.theta for net in nets])
+        self.grad = torch.zeros_like(self.theta)
+        self.sse = np.zeros(len(nets))
+        self.weight = np.zeros(len(nets))
+
+    def __call__(self, batch: PatternBatch, backward: bool = True) -> None:
+        z, y, m = batch.arrays()
+        theta, grad = self.theta.numpy(), self.grad.numpy()
+        self.kernel(theta, z, y, m, batch.counts, grad, self.sse, self.weight, backward)
+
+    def mean_squared_errors(self, batch: PatternBatch) -> np.ndarray:
+        """(K,) mean squared error over each network's targets."""
+        self(batch, backward=False)
+        return self.sse / np.maximum(self.weight, 1.0)
+
+    def write_back(
+        self, nets: Sequence[MLP], initial: np.ndarray, final: np.ndarray, epochs: int
+    ) -> list[FitResult]:
+        """Copy the fitted parameters into the nets; one :class:`FitResult` per net."""
+        for net, row in zip(nets, self.theta, strict=True):
+            net.theta.copy_(row)
+        return [FitResult(float(a), float(b), epochs) for a, b in zip(initial, final, strict=True)]
+
+
+def _by_spec(
+    nets: Sequence[MLP],
+    inputs: Sequence[np.ndarray],
+    targets: Sequence[np.ndarray],
+    fit_group: Callable[[Sequence[MLP], PatternBatch], list[FitResult]],
+) -> list[FitResult]:
+    """Run ``fit_group`` once per distinct spec among ``nets``; results in the nets' order."""
+    if not len(nets) == len(inputs) == len(targets):
+        raise ValueError(
+            f"need one pattern set per network: {len(nets)} nets, {len(inputs)} inputs, "
+            f"{len(targets)} targets"
+        )
+    if len(set(map(id, nets))) != len(nets):
+        raise ValueError("each network may appear only once in fit_many")
+    groups: dict[MLPSpec, list[int]] = {}
+    for k, net in enumerate(nets):
+        groups.setdefault(net.spec, []).append(k)
+    results: list[FitResult | None] = [None] * len(nets)
+    for members in groups.values():
+        group = [nets[k] for k in members]
+        batch = PatternBatch.stack(
+            group, [inputs[k] for k in members], [targets[k] for k in members]
+        )
+        for k, result in zip(members, fit_group(group, batch), strict=True):
+            results[k] = result
+    return [r for r in results if r is not None]
 
 
 def _forward(
