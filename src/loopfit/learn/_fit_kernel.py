@@ -30,7 +30,6 @@ import importlib.util
 import os
 import sys
 import tempfile
-import textwrap
 from collections.abc import Callable
 from pathlib import Path
 
@@ -113,68 +112,82 @@ def _derivative(code: int, h: np.float32) -> np.float32:
     return _ONE
 
 
-_FORWARD = """
-for o in range({n_out}):
-    for j in range(nb):
-        s = tk[{pb} + o]
-        for i in range({n_in}):
-            s += tk[{pw} + o * {n_in} + i] * H[{src} + i, j]
-        H[{dst} + o, j] = _activate({code}, s)
-"""
+def _weights(layer: int, n_in: int, n_out: int, pw: int) -> list[str]:
+    """Statements loading layer ``layer``'s weights and biases into local scalars."""
+    lines = [
+        f"w{layer}_{o}_{i} = tk[{pw + o * n_in + i}]" for o in range(n_out) for i in range(n_in)
+    ]
+    pb = pw + n_out * n_in
+    return lines + [f"b{layer}_{o} = tk[{pb + o}]" for o in range(n_out)]
 
-_GRADIENT = """
-for o in range({n_out}):
-    s = _ZERO
-    for j in range(nb):
-        s += D[{dst} + o, j]
-    acc[{pb} + o] += s
-    for i in range({n_in}):
-        s = _ZERO
-        for j in range(nb):
-            s += D[{dst} + o, j] * H[{src} + i, j]
-        acc[{pw} + o * {n_in} + i] += s
-"""
 
-_DELTAS = """
-for i in range({n_in}):
-    for j in range(nb):
-        s = _ZERO
-        for o in range({n_out}):
-            s += tk[{pw} + o * {n_in} + i] * D[{dst} + o, j]
-        D[{src} + i, j] = s * _derivative({code_in}, H[{src} + i, j])
-"""
+def _forward(layer: int, n_in: int, n_out: int, code: int, src: int, dst: int) -> list[str]:
+    """One loop over the block: each pattern's inputs loaded once, all outputs activated."""
+    lines = ["for j in range(nb):"]
+    lines += [f"    x{i} = H[{src + i}, j]" for i in range(n_in)]
+    for o in range(n_out):
+        terms = " + ".join(f"w{layer}_{o}_{i} * x{i}" for i in range(n_in))
+        lines.append(f"    H[{dst + o}, j] = _activate({code}, b{layer}_{o} + {terms})")
+    return lines
+
+
+def _gradient(n_in: int, n_out: int, src: int, dst: int, pw: int) -> list[str]:
+    """Per output: one loop over the block summing its bias and weight gradients."""
+    lines = []
+    for o in range(n_out):
+        lines += [f"g{i} = _ZERO" for i in range(n_in + 1)]
+        lines += ["for j in range(nb):", f"    d = D[{dst + o}, j]", f"    g{n_in} += d"]
+        lines += [f"    g{i} += d * H[{src + i}, j]" for i in range(n_in)]
+        lines += [f"acc[{pw + o * n_in + i}] += g{i}" for i in range(n_in)]
+        lines.append(f"acc[{pw + n_out * n_in + o}] += g{n_in}")
+    return lines
+
+
+def _deltas(layer: int, n_in: int, n_out: int, code_in: int, src: int, dst: int) -> list[str]:
+    """The deltas of the layer's inputs, f'(z_i) sum_o W[o, i] d_o, in one loop."""
+    lines = ["for j in range(nb):"]
+    lines += [f"    d{o} = D[{dst + o}, j]" for o in range(n_out)]
+    for i in range(n_in):
+        terms = " + ".join(f"w{layer}_{o}_{i} * d{o}" for o in range(n_out))
+        lines.append(f"    D[{src + i}, j] = ({terms}) * _derivative({code_in}, H[{src + i}, j])")
+    return lines
+
 
 _KERNEL = '''"""loopfit.learn._fit_kernel.gradient_kernel for {topology} {activations}."""
 
 import numba
 import numpy as np
 
-from loopfit.learn._fit_kernel import _FAST, _ZERO, BLOCK, _activate, _derivative
+from loopfit.learn._fit_kernel import _FAST, _ZERO, _activate, _derivative
 
 
 @numba.njit(cache=True, error_model="numpy", fastmath=_FAST)
-def kernel(theta, z, y, m, counts, grad, sse, weight, backward_pass):
-    H = np.empty(({height}, BLOCK), np.float32)
-    D = np.empty(({height}, BLOCK), np.float32)
+def kernel(theta, data, counts, grad, sse, weight, backward_pass):
+    H = np.empty(({height}, {block}), np.float32)
+    D = np.empty(({height}, {block}), np.float32)
     acc = np.empty(theta.shape[1], np.float64)
     for k in range(theta.shape[0]):
         tk = theta[k]
+{weights}
         acc[:] = 0.0
         total = 0.0
         targets = 0.0
-        for start in range(0, counts[k], BLOCK):
-            nb = min(BLOCK, counts[k] - start)
+        for start in range(0, counts[k], {block}):
+            nb = min({block}, counts[k] - start)
             for i in range({n_inputs}):
-                H[i, :nb] = z[k, i, start : start + nb]
+                H[i, :nb] = data[k, i, start : start + nb]
 {forward}
             for o in range({n_out}):
                 s = _ZERO
                 c = _ZERO
+                target = data[k, {n_inputs} + o, start : start + nb]
+                mask = data[k, {n_inputs} + {n_out} + o, start : start + nb]
                 for j in range(nb):
-                    e = (H[{top} + o, j] - y[k, o, start + j]) * m[k, o, start + j]
+                    h = H[{top} + o, j]
+                    e = (h - target[j]) * mask[j]
                     s += e * e
-                    c += m[k, o, start + j]
-                    D[{top} + o, j] = e * _derivative({code}, H[{top} + o, j])
+                    c += mask[j]
+                    D[{top} + o, j] = e * _derivative({code}, h)
                 total += s
                 targets += c
             if not backward_pass:
@@ -188,38 +201,41 @@ def kernel(theta, z, y, m, counts, grad, sse, weight, backward_pass):
 '''
 
 
-def _indented(blocks: list[str]) -> str:
-    """Template blocks joined, indented into the kernel's loop over pattern blocks."""
-    return "".join(textwrap.indent(block, " " * 12) for block in blocks)
+def _indented(lines: list[str], spaces: int) -> str:
+    """Generated statements as source lines, indented by ``spaces``."""
+    return "\n".join(" " * spaces + line for line in lines)
 
 
 def _kernel_source(topology: tuple[int, ...], activations: tuple[str, ...]) -> str:
-    """The source of :func:`gradient_kernel`'s kernel, every size and offset a constant."""
+    """The source of :func:`gradient_kernel`'s kernel: every size, offset and loop over a
+    layer's inputs or outputs written out, weights held in local scalars."""
     codes = [ACTIVATION_CODES[a] for a in activations]
     rows = np.cumsum((0, *topology)).tolist()
     widths = [o * (i + 1) for i, o in zip(topology[:-1], topology[1:], strict=True)]
     params = np.cumsum([0, *widths]).tolist()
+    weights: list[str] = []
     forward: list[str] = []
     backward: list[str] = []
     for layer, code in enumerate(codes):
-        n_in, n_out, pw = topology[layer], topology[layer + 1], params[layer]
-        sizes = {"n_in": n_in, "n_out": n_out, "src": rows[layer], "dst": rows[layer + 1]}
-        sizes |= {"pw": pw, "pb": pw + n_in * n_out}
-        forward.append(_FORWARD.format(code=code, **sizes))
-        steps = [_GRADIENT.format(**sizes)]
+        n_in, n_out, src, dst = topology[layer], topology[layer + 1], rows[layer], rows[layer + 1]
+        weights += _weights(layer, n_in, n_out, params[layer])
+        forward += _forward(layer, n_in, n_out, code, src, dst)
+        steps = _gradient(n_in, n_out, src, dst, params[layer])
         if layer:
-            steps.append(_DELTAS.format(code_in=codes[layer - 1], **sizes))
+            steps += _deltas(layer, n_in, n_out, codes[layer - 1], src, dst)
         backward = steps + backward
     return _KERNEL.format(
         topology=topology,
         activations=activations,
+        block=BLOCK,
         height=rows[-1],
         n_inputs=topology[0],
         n_out=topology[-1],
         top=rows[-2],
         code=codes[-1],
-        forward=_indented(forward),
-        backward=_indented(backward),
+        weights=_indented(weights, 8),
+        forward=_indented(forward, 12),
+        backward=_indented(backward, 12),
     )
 
 
@@ -234,12 +250,12 @@ def _kernel_directory() -> Path:
 def gradient_kernel(topology: tuple[int, ...], activations: tuple[str, ...]) -> Callable:
     """The compiled squared-error gradient of one topology.
 
-    Returns ``kernel(theta, z, y, m, counts, grad, sse, weight, backward)``: per network k
-    the gradient of the half summed squared error into ``grad[k]``, sum_j (m (f(z_j) -
-    y_j))^2 into ``sse[k]`` and the number of targets sum_j m into ``weight[k]`` (float64).
-    ``theta``, ``grad`` (K, P) float32; ``z`` (K, inputs, N_max), ``y`` and the target mask
-    ``m`` (K, outputs, N_max) float32; ``counts`` (K,) int64; ``backward`` False: ``sse`` and
-    ``weight`` only.
+    Returns ``kernel(theta, data, counts, grad, sse, weight, backward)``: per network k the
+    gradient of the half summed squared error into ``grad[k]``, sum_j (m (f(z_j) - y_j))^2
+    into ``sse[k]`` and the number of targets sum_j m into ``weight[k]`` (float64).
+    ``theta``, ``grad`` (K, P) float32; ``data`` (K, inputs + 2 outputs, N_max) float32,
+    C-contiguous, the rows of network k: normalised inputs z, targets y, target mask m;
+    ``counts`` (K,) int64; ``backward`` False: ``sse`` and ``weight`` only.
 
     Every layer size is a constant of the generated source, so the short sums over a layer's
     inputs unroll inside the vectorised loops over patterns (about 3x faster than loops of
@@ -247,7 +263,8 @@ def gradient_kernel(topology: tuple[int, ...], activations: tuple[str, ...]) -> 
     on-disk cache keeps the machine code between processes (compiling takes seconds).
     """
     source = _kernel_source(topology, activations)
-    digest = hashlib.sha256(source.encode()).hexdigest()[:16]
+    # numba's cache checks only the generated file, not the helpers it calls from here
+    digest = hashlib.sha256(source.encode() + Path(__file__).read_bytes()).hexdigest()[:16]
     directory = _kernel_directory()
     path = directory / f"kernel_{digest}.py"
     if not path.exists():

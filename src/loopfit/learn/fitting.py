@@ -337,11 +337,6 @@ class PatternBatch:
             data[k, o:, :n] = 1.0 if mask is None else mask.T.numpy()
         return cls(data, counts, spec.inputs, spec.outputs)
 
-    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Views (inputs, targets, mask) of ``data``."""
-        o = self.inputs + self.outputs
-        return self.data[:, : self.inputs], self.data[:, self.inputs : o], self.data[:, o:]
-
     def buffer(self, size: int) -> PatternBatch:
         """An empty batch of the same shape for minibatches of at most ``size`` patterns."""
         data = np.zeros((*self.data.shape[:2], size), dtype=np.float32)
@@ -377,9 +372,8 @@ class BatchedGradient:
         self.weight = np.zeros(len(nets))
 
     def __call__(self, batch: PatternBatch, backward: bool = True) -> None:
-        z, y, m = batch.arrays()
         theta, grad = self.theta.numpy(), self.grad.numpy()
-        self.kernel(theta, z, y, m, batch.counts, grad, self.sse, self.weight, backward)
+        self.kernel(theta, batch.data, batch.counts, grad, self.sse, self.weight, backward)
 
     def mean_squared_errors(self, batch: PatternBatch) -> np.ndarray:
         """(K,) mean squared error over each network's targets."""
