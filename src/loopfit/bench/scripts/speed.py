@@ -4,6 +4,8 @@ Run with ``loopfit bench speed`` (or ``python -m loopfit.bench.scripts.speed``).
 is measured on one core (one torch thread) in the same process, beside a plain eager PyTorch
 loop (``nn.Sequential`` of ``nn.Linear`` + ``nn.Sigmoid``, autograd, ``torch.optim.Rprop``)
 doing the same arithmetic, so the ratio holds across machines even where the seconds do not.
+The batched fitting of many networks (``RpropFitter.fit_many``) is timed beside the same fits
+one by one and beside a float32 matrix-multiply probe of the core's arithmetic peak.
 
 Writes ``bench/results/speed.json`` and prints a Markdown table.
 """
@@ -83,6 +85,85 @@ def fit_timings(
                 }
             )
     return rows
+
+
+def fit_flops(topology: tuple[int, ...], patterns: int, epochs: int) -> int:
+    """Floating-point operations of a fit's matrix products, 2 per multiply-add: per pattern
+    and epoch the forward pass (2 in out per layer), the weight gradients (the same) and the
+    deltas below the output layer (2 in out per layer above the first). Activations, their
+    derivatives and the optimiser are not counted (5-5-5-1: 280 per pattern, 11 sigmoids)."""
+    products = [i * o for i, o in zip(topology[:-1], topology[1:], strict=True)]
+    return (2 * sum(products) * 2 + 2 * sum(products[1:])) * patterns * epochs
+
+
+def matmul_peak(repeats: int, size: int = 1024) -> float:
+    """The core's measured float32 arithmetic rate [FLOP/s]: the best of ``repeats`` torch
+    ``size`` x ``size`` matrix products (2 size^3 operations each) on one thread."""
+    a, b = torch.rand(size, size), torch.rand(size, size)
+    a @ b  # warm-up
+    best = min(_seconds(lambda: a @ b) for _ in range(repeats))
+    return 2 * size**3 / best
+
+
+def _seconds(run) -> float:
+    start = time.perf_counter()
+    run()
+    return time.perf_counter() - start
+
+
+def batched_fit_timing(n_nets: int, patterns: int, epochs: int, repeats: int) -> dict:
+    """``n_nets`` 5-5-5-1 networks, each on its own ``patterns`` patterns, ``epochs`` Rprop
+    epochs: ``fit_many`` of all beside ``fit`` one by one, one network each way, and the
+    matmul probe; the FLOP rate of each as a fraction of the probe's."""
+    rng = np.random.default_rng(1)
+    inputs = [rng.normal(size=(patterns, 5)) for _ in range(n_nets)]
+    targets = [1 / (1 + np.exp(-x[:, 0] * x[:, 2])) * 0.5 for x in inputs]
+    fitter = RpropFitter(RpropConfig(epochs=epochs))
+
+    def nets(k: int) -> list[MLP]:
+        out = []
+        for x in inputs[:k]:
+            net = MLP(MLPSpec(5, (5, 5)), torch.Generator().manual_seed(0))
+            net.set_input_scaling(x.mean(0), x.std(0), keep_function=False)
+            out.append(net)
+        return out
+
+    fitter.fit_many(nets(1), [inputs[0][:500]], [targets[0][:500]])  # load the kernel
+
+    def best(run) -> float:
+        return min(_seconds(run) for _ in range(repeats))
+
+    one, all_nets = nets(1), nets(n_nets)
+    timings = {
+        "single_fit_s": best(lambda: fitter.fit(one[0].copy(), inputs[0], targets[0])),
+        "single_fit_many_s": best(
+            lambda: fitter.fit_many([one[0].copy()], inputs[:1], targets[:1])
+        ),
+        "one_by_one_s": best(
+            lambda: [
+                fitter.fit(n.copy(), x, y)
+                for n, x, y in zip(all_nets, inputs, targets, strict=True)
+            ]
+        ),
+        "batched_s": best(lambda: fitter.fit_many([n.copy() for n in all_nets], inputs, targets)),
+    }
+    flops = fit_flops((5, 5, 5, 1), patterns, epochs)
+    peak = matmul_peak(repeats)
+    fraction = {
+        "single_fit": flops / timings["single_fit_s"] / peak,
+        "single_fit_many": flops / timings["single_fit_many_s"] / peak,
+        "one_by_one": n_nets * flops / timings["one_by_one_s"] / peak,
+        "batched": n_nets * flops / timings["batched_s"] / peak,
+    }
+    return {
+        "networks": n_nets,
+        "patterns": patterns,
+        "epochs": epochs,
+        **timings,
+        "flops_per_fit": flops,
+        "matmul_peak_flop_s": peak,
+        "fraction_of_peak": fraction,
+    }
 
 
 def evaluation_timing(repeats: int) -> dict:
@@ -208,6 +289,7 @@ def table(result: dict) -> str:
         f"{ev['starts']} starts x {ev['cycles']} cycles: {ev['seconds']:.2f} s; measured "
         f"{result['date']})",
     ]
+    lines += _batched_table(result.get("batched_fit"))  # absent before 2026-12-19
     car = result.get("mountaincar")  # absent from results of before 2026-12-18
     if car:
         lines += [
@@ -238,6 +320,37 @@ def table(result: dict) -> str:
     return "\n".join(lines)
 
 
+def _batched_table(b: dict | None) -> list[str]:
+    """The batched fitting's rows: seconds, speed-up over ``fit`` and fraction of peak."""
+    if not b:
+        return []
+    n, share = b["networks"], b["fraction_of_peak"]
+    base = b["single_fit_s"]
+    rows = [
+        ("one network, `fit` (torch)", base, base, share["single_fit"]),
+        ("one network, `fit_many`", b["single_fit_many_s"], base, share["single_fit_many"]),
+        (f"{n} networks, `fit` one by one", b["one_by_one_s"], n * base, share["one_by_one"]),
+        (f"{n} networks, one `fit_many`", b["batched_s"], n * base, share["batched"]),
+    ]
+    lines = [
+        "",
+        f"| 5-5-5-1, {b['patterns']:,} patterns each, {b['epochs']} Rprop epochs | seconds "
+        "| speed-up over `fit` | share of the matmul peak |",
+        "|---|---|---|---|",
+    ]
+    for name, seconds, reference, fraction in rows:
+        lines.append(
+            f"| {name} | {seconds:.3f} | {reference / seconds:.1f}x | {100 * fraction:.1f} % |"
+        )
+    lines += [
+        "",
+        f"({b['flops_per_fit'] / 1e9:.2f} GFLOP of matrix products per fit; the core's "
+        f"float32 peak by a 1024 x 1024 matrix product: {b['matmul_peak_flop_s'] / 1e9:.1f} "
+        "GFLOP/s)",
+    ]
+    return lines
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="small sizes, one repeat")
@@ -255,6 +368,9 @@ def main() -> None:
         "environment": environment_info(),
         "quick": args.quick,
         "fit": fit_timings(sizes, hiddens, epochs, repeats),
+        "batched_fit": batched_fit_timing(
+            4 if args.quick else 20, 3000 if args.quick else 30_000, epochs, repeats
+        ),
         "evaluation": evaluation_timing(1 if args.quick else 3),
         "mountaincar": mountaincar_timing(3 if args.quick else 40),
         "quadrotor": quadrotor_timing(2 if args.quick else 25),
