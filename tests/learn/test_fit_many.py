@@ -100,9 +100,19 @@ def test_fit_many_agrees_with_fit_and_groups_networks_by_spec():
             assert result.final_mse == pytest.approx(expected.final_mse, rel=0.05, abs=1e-5)
 
 
-@pytest.mark.parametrize("activation", ["sigmoid", "tanh", "relu", "linear"])
-def test_batched_gradient_equals_the_hand_written_one(activation):
-    spec = MLPSpec(3, (4, 6), 2, hidden_activation=activation)
+@pytest.mark.parametrize(
+    ("activation", "hidden"),
+    [
+        ("sigmoid", (4, 6)),
+        ("tanh", (4, 6)),
+        ("relu", (4, 6)),
+        ("linear", (4, 6)),
+        ("tanh", (12, 9)),
+    ],
+)
+def test_batched_gradient_equals_the_hand_written_one(activation, hidden):
+    """Every activation; (12, 9) has a layer too wide to be written out whole."""
+    spec = MLPSpec(3, hidden, 2, hidden_activation=activation)
     inputs, targets = _pattern_sets(spec, sizes=(700, 9))
     nets = _nets(inputs, spec)
     gradient = BatchedGradient(nets)

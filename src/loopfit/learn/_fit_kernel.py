@@ -133,13 +133,12 @@ def _forward(layer: int, n_in: int, n_out: int, code: int, src: int, dst: int) -
 
 def _gradient(n_in: int, n_out: int, src: int, dst: int, pw: int) -> list[str]:
     """Per output: one loop over the block summing its bias and weight gradients."""
-    lines = []
-    for o in range(n_out):
-        lines += [f"g{i} = _ZERO" for i in range(n_in + 1)]
-        lines += ["for j in range(nb):", f"    d = D[{dst + o}, j]", f"    g{n_in} += d"]
-        lines += [f"    g{i} += d * H[{src + i}, j]" for i in range(n_in)]
-        lines += [f"acc[{pw + o * n_in + i}] += g{i}" for i in range(n_in)]
-        lines.append(f"acc[{pw + n_out * n_in + o}] += g{n_in}")
+    lines = [f"for o in range({n_out}):"]
+    lines += [f"    g{i} = _ZERO" for i in range(n_in + 1)]
+    lines += ["    for j in range(nb):", f"        d = D[{dst} + o, j]", f"        g{n_in} += d"]
+    lines += [f"        g{i} += d * H[{src + i}, j]" for i in range(n_in)]
+    lines += [f"    acc[{pw} + o * {n_in} + {i}] += g{i}" for i in range(n_in)]
+    lines.append(f"    acc[{pw + n_out * n_in} + o] += g{n_in}")
     return lines
 
 
@@ -201,6 +200,37 @@ def kernel(theta, data, counts, grad, sse, weight, backward_pass):
 '''
 
 
+def _forward_wide(n_in: int, n_out: int, code: int, src: int, dst: int, pw: int) -> list[str]:
+    """A wide layer's forward pass, one loop over the block per output (shorter code)."""
+    lines = [f"for o in range({n_out}):", f"    b = tk[{pw + n_out * n_in} + o]"]
+    lines += [f"    v{i} = tk[{pw} + o * {n_in} + {i}]" for i in range(n_in)]
+    terms = " + ".join(f"v{i} * H[{src + i}, j]" for i in range(n_in))
+    return [
+        *lines,
+        "    for j in range(nb):",
+        f"        H[{dst} + o, j] = _activate({code}, b + {terms})",
+    ]
+
+
+def _deltas_wide(n_in: int, n_out: int, code_in: int, src: int, dst: int, pw: int) -> list[str]:
+    """A wide layer's input deltas, one loop over the block per input."""
+    lines = [f"for i in range({n_in}):"]
+    lines += [f"    v{o} = tk[{pw + o * n_in} + i]" for o in range(n_out)]
+    terms = " + ".join(f"v{o} * D[{dst + o}, j]" for o in range(n_out))
+    derivative = f"_derivative({code_in}, H[{src} + i, j])"
+    return [
+        *lines,
+        "    for j in range(nb):",
+        f"        D[{src} + i, j] = ({terms}) * {derivative}",
+    ]
+
+
+WRITTEN_OUT = 64
+"""Layers of at most this many weights are written out whole (weights in registers); wider
+ones loop over their outputs (for the forward pass) or inputs (for the deltas), which keeps the
+generated code and its compile time in bounds (5-20-20-1: seconds rather than a minute)."""
+
+
 def _indented(lines: list[str], spaces: int) -> str:
     """Generated statements as source lines, indented by ``spaces``."""
     return "\n".join(" " * spaces + line for line in lines)
@@ -218,11 +248,17 @@ def _kernel_source(topology: tuple[int, ...], activations: tuple[str, ...]) -> s
     backward: list[str] = []
     for layer, code in enumerate(codes):
         n_in, n_out, src, dst = topology[layer], topology[layer + 1], rows[layer], rows[layer + 1]
-        weights += _weights(layer, n_in, n_out, params[layer])
-        forward += _forward(layer, n_in, n_out, code, src, dst)
-        steps = _gradient(n_in, n_out, src, dst, params[layer])
-        if layer:
+        pw, small = params[layer], n_in * n_out <= WRITTEN_OUT
+        if small:
+            weights += _weights(layer, n_in, n_out, pw)
+            forward += _forward(layer, n_in, n_out, code, src, dst)
+        else:
+            forward += _forward_wide(n_in, n_out, code, src, dst, pw)
+        steps = _gradient(n_in, n_out, src, dst, pw)
+        if layer and small:
             steps += _deltas(layer, n_in, n_out, codes[layer - 1], src, dst)
+        elif layer:
+            steps += _deltas_wide(n_in, n_out, codes[layer - 1], src, dst, pw)
         backward = steps + backward
     return _KERNEL.format(
         topology=topology,
