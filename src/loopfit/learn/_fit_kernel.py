@@ -279,7 +279,8 @@ def _kernel_directory() -> Path:
     """Where generated kernels are written (numba caches their machine code beside them)."""
     if numba.config.CACHE_DIR:
         return Path(numba.config.CACHE_DIR) / "loopfit-fit-kernels"
-    return Path(tempfile.gettempdir()) / f"loopfit-fit-kernels-{os.getuid()}"
+    user = getattr(os, "getuid", lambda: "user")()  # no getuid on Windows
+    return Path(tempfile.gettempdir()) / f"loopfit-fit-kernels-{user}"
 
 
 @functools.cache
