@@ -15,8 +15,8 @@ from loopfit.learn.network import MLP, MLPSpec
 SMALL = NFQConfig(rprop=RpropConfig(epochs=10))
 
 
-def _config(seed: int, episodes: int = 6) -> LearnConfig:
-    return LearnConfig(task="cartpole-regulator", episodes=episodes, seed=seed, settings=SMALL)
+def _config(seed: int, episodes: int = 6, settings: NFQConfig = SMALL) -> LearnConfig:
+    return LearnConfig(task="cartpole-regulator", episodes=episodes, seed=seed, settings=settings)
 
 
 def _metrics(path):
@@ -29,8 +29,12 @@ def _records(path):
     return {k: summary[k] for k in ("episodes", "cycles_total", "first_success", "best")}
 
 
-def test_a_trial_of_a_lockstep_batch_equals_it_run_alone(tmp_path):
-    configs = [_config(seed, episodes=3 if seed == 5 else 6) for seed in range(8)]
+@pytest.mark.parametrize("kernel", ["torch", "compiled"])
+def test_a_trial_of_a_lockstep_batch_equals_it_run_alone(tmp_path, kernel):
+    """With the torch kernel the trials are fitted one by one; with the compiled one all
+    eight networks of a round in one ``fit_many``, and the solo run fits through it too."""
+    settings = NFQConfig(rprop=RpropConfig(epochs=10, kernel=kernel))
+    configs = [_config(seed, 3 if seed == 5 else 6, settings) for seed in range(8)]
     outs = [tmp_path / f"seed-{seed}" for seed in range(8)]
     seen = []
     summaries = learn_many(configs, outs, callback=lambda k, r: seen.append((k, r.episode)))
@@ -57,7 +61,9 @@ def test_learn_many_resumes_every_directory(tmp_path):
 
 
 class _Batched:
-    """A fitter with fit_many, recording its calls."""
+    """A fitter with fit_many and the compiled kernel, recording its calls."""
+
+    config = RpropConfig(kernel="compiled")
 
     def __init__(self) -> None:
         self.calls = 0
@@ -72,7 +78,7 @@ class _OneByOne:
         return FitResult(0.0, float(len(inputs)), 0)
 
 
-def test_fit_together_uses_fit_many_where_there_is_one():
+def test_fit_together_uses_fit_many_with_the_compiled_kernel():
     nets = [MLP(MLPSpec(inputs=2, hidden=(3,), outputs=1)) for _ in range(2)]
     inputs = [np.zeros((4, 2)), np.zeros((5, 2))]
     targets = [np.zeros(4), np.zeros(5)]

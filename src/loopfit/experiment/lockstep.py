@@ -137,13 +137,13 @@ def fit_together(
 ) -> list[FitResult]:
     """Fit ``nets[k]`` to ``(inputs[k], targets[k])`` in place, for every k.
 
-    A duck-typed seam: a fitter with ``fit_many(nets, inputs, targets) -> list[FitResult]``
-    (many networks in one batched fit, each ending as its own ``fit`` would) does all of them
-    in one call; any other fitter's ``fit`` runs on them one by one, in order.
+    A fitter whose ``fit`` is its ``fit_many`` of one network (Rprop with
+    ``kernel="compiled"``) fits all of them in one batched call, each ending as its own
+    ``fit`` would; any other fitter's ``fit`` runs on them one by one, in order, so a lockstep
+    trial always equals the same trial run alone.
     """
-    fit_many = getattr(fitter, "fit_many", None)
-    if fit_many is not None:
-        return list(fit_many(list(nets), list(inputs), list(targets)))
+    if getattr(getattr(fitter, "config", None), "kernel", "torch") == "compiled":
+        return list(fitter.fit_many(list(nets), list(inputs), list(targets)))
     return [fitter.fit(n, x, y) for n, x, y in zip(nets, inputs, targets, strict=True)]
 
 

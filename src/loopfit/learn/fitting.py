@@ -43,8 +43,15 @@ class RpropConfig:
     delta_min: float = 1e-6
     delta_max: float = 50.0
     weight_decay: float = 0.0
+    kernel: str = "torch"
+    """``torch``: :meth:`RpropFitter.fit` runs the torch gradient (the recorded results);
+    ``compiled``: every fit goes through :meth:`RpropFitter.fit_many`'s compiled pass, also a
+    single one, so a network fitted alone gets the bits it gets in a batch of many (lockstep
+    trials); the two agree to float32 rounding, not bit for bit."""
 
     def __post_init__(self) -> None:
+        if self.kernel not in ("torch", "compiled"):
+            raise ValueError(f"kernel must be 'torch' or 'compiled', got {self.kernel!r}")
         if not self.weight_decay >= 0:
             raise ValueError(f"weight_decay must be >= 0, got {self.weight_decay!r}")
         if not isinstance(self.epochs, int) or self.epochs < 1:
@@ -90,8 +97,11 @@ class RpropFitter:
         """Run ``config.epochs`` Rprop epochs on all patterns; ``net`` is updated in place.
 
         ``inputs`` (N, inputs) are raw (the network's input scaling applies), ``targets`` is
-        (N, outputs) or (N,).
+        (N, outputs) or (N,). With ``config.kernel == "compiled"`` this is :meth:`fit_many`
+        of one network.
         """
+        if self.config.kernel == "compiled":
+            return self.fit_many([net], [inputs], [targets])[0]
         x, y, mask = _prepare(net, inputs, targets)
         spec = net.spec
         mt = None if mask is None else mask.T.contiguous()
