@@ -328,3 +328,39 @@ def gather_columns(source, order, start, stop, out, counts):
         for f in range(source.shape[1]):
             for j in range(n):
                 out[k, f, j] = source[k, f, order[k, start + j]]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def rprop_step(
+    theta: np.ndarray,
+    grad: np.ndarray,
+    previous: np.ndarray,
+    step: np.ndarray,
+    eta_minus: np.float32,
+    eta_plus: np.float32,
+    step_min: np.float32,
+    step_max: np.float32,
+) -> None:
+    """One Rprop update (Riedmiller & Braun 1993, without weight backtracking) of flat float32
+    arrays in place, the same operations as ``torch.optim.Rprop``: a sign change of the
+    gradient shrinks the step by ``eta_minus`` and skips the update (its gradient is stored as
+    0), an equal sign grows it by ``eta_plus``, the step clamped to [step_min, step_max]."""
+    for i in range(theta.size):
+        g = grad.flat[i]
+        product = g * previous.flat[i]
+        if product > 0:
+            factor = eta_plus
+        elif product < 0:
+            factor = eta_minus
+        else:
+            factor = np.float32(1.0)
+        s = step.flat[i] * factor
+        s = min(max(s, step_min), step_max)
+        step.flat[i] = s
+        if factor == eta_minus:
+            g = np.float32(0.0)
+        if g > 0:
+            theta.flat[i] -= s
+        elif g < 0:
+            theta.flat[i] += s
+        previous.flat[i] = g

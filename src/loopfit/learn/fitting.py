@@ -141,23 +141,20 @@ class RpropFitter:
     def _fit_group(self, nets: Sequence[MLP], batch: PatternBatch) -> list[FitResult]:
         cfg = self.config
         gradient = BatchedGradient(nets)
-        param = torch.nn.Parameter(gradient.theta)  # shares storage with the kernel's view
-        optimizer = torch.optim.Rprop(
-            [param],
-            lr=cfg.delta0,
-            etas=(cfg.eta_minus, cfg.eta_plus),
-            step_sizes=(cfg.delta_min, cfg.delta_max),
-            foreach=False,
-        )
+        theta, grad = gradient.theta.numpy(), gradient.grad.numpy()  # the kernel's storage
+        previous = np.zeros_like(theta)
+        step = np.full_like(theta, np.float32(cfg.delta0))
+        limits = (cfg.eta_minus, cfg.eta_plus, cfg.delta_min, cfg.delta_max)
+        bounds = [np.float32(v) for v in limits]
         decay = torch.as_tensor(cfg.weight_decay * batch.counts, dtype=torch.float32)[:, None]
         with torch.no_grad():
             initial = gradient.mean_squared_errors(batch)
             for _ in track(range(cfg.epochs), "fitting many (Rprop epochs)"):
                 gradient(batch)
                 if cfg.weight_decay:
-                    gradient.grad.addcmul_(param.data, decay)
-                param.grad = gradient.grad
-                optimizer.step()
+                    gradient.grad.addcmul_(gradient.theta, decay)
+                # torch.optim.Rprop's update, compiled: its Python step cost ~115 us an epoch
+                _fit_kernel.rprop_step(theta, grad, previous, step, *bounds)
             final = gradient.mean_squared_errors(batch)
         return gradient.write_back(nets, initial, final, cfg.epochs)
 
