@@ -17,7 +17,7 @@ from loopfit.bench.store import RESULTS_FILE
 from loopfit.bench.tables import renderer, script_module, table_of
 from loopfit.report.html import Page, markdown_table
 from loopfit.report.plots import plot_benchmark_vs_published
-from loopfit.report.reports import _cell, _stamp
+from loopfit.report.reports import report_stamp, table_cell
 from loopfit.report.reports import write_report as write_run_or_comparison_report
 
 
@@ -49,7 +49,7 @@ def write_benchmark_report(results: str | Path, out: str | Path | None = None) -
     folder = results.parent
     page = Page(
         f"Benchmark {name}",
-        f"{results} - recorded {data.get('date', '?')} - report written {_stamp()}",
+        f"{results} - recorded {data.get('date', '?')} - report written {report_stamp()}",
     )
     try:
         module = script_module(name)
@@ -79,13 +79,13 @@ def write_benchmark_report(results: str | Path, out: str | Path | None = None) -
     if isinstance(trials, list) and trials and isinstance(trials[0], dict):
         page.heading(f"Trials ({len(trials)})")
         columns = [k for k, v in trials[0].items() if _is_scalar(v)]
-        page.table(columns, [[_cell(t.get(c)) for c in columns] for t in trials])
+        page.table(columns, [[table_cell(t.get(c)) for c in columns] for t in trials])
     if data.get("errors"):
         page.heading("Failed trials")
         page.pre(json.dumps(data["errors"], indent=2))
     page.heading("Settings and machine")
     scalars = {k: v for k, v in data.items() if _is_scalar(v)}
-    page.table(("setting", "value"), [(k, _cell(v)) for k, v in scalars.items()])
+    page.table(("setting", "value"), [(k, table_cell(v)) for k, v in scalars.items()])
     for key in ("settings", "overrides", "environment"):
         if isinstance(data.get(key), dict):
             page.paragraph(key)

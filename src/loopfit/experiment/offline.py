@@ -32,6 +32,7 @@ from loopfit.data.store import TransitionStore, read_transitions
 from loopfit.data.transitions import Transitions
 from loopfit.experiment.config import LearnConfig
 from loopfit.experiment.rundir import (
+    METRICS_COLUMNS,
     LearnSummary,
     RunDirectory,
     environment_info,
@@ -50,17 +51,9 @@ SELECTIONS = ("test", "fqe")
 """How :func:`learn_offline` chooses the run's best policy: ``test`` every iteration on the
 task's test set, or rank a few candidate iterations by Fitted Q Evaluation (module doc)."""
 
-OFFLINE_COLUMNS = (
-    "iteration",
-    "nfq_mse",
-    "collapsed_share",
-    "eval_success",
-    "eval_failures",
-    "eval_ended_in_goal",
-    "eval_mean_cycles_outside_goal",
-    "eval_complete",
-    "wall_s",
-)
+OFFLINE_COLUMNS = ("iteration", *METRICS_COLUMNS[METRICS_COLUMNS.index("nfq_mse") :])
+"""Columns of an offline run's ``metrics.csv``: an iteration's row, the fit and test columns of
+:data:`~loopfit.experiment.rundir.METRICS_COLUMNS`."""
 
 
 def _data_file(path: Path) -> Path:

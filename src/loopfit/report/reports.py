@@ -53,7 +53,8 @@ def map_variables(task: Any) -> tuple[str, str] | None:
     return task.profile.value_map(task.plant.state_names)
 
 
-def _stamp() -> str:
+def report_stamp() -> str:
+    """The time a report is written, as a page shows it (local time, minutes)."""
     return time.strftime("%Y-%m-%d %H:%M")
 
 
@@ -73,7 +74,7 @@ def write_run_report(
     learner = config.learner.upper()
     page = Page(
         f"{task.name}: {learner}, seed {config.seed}",
-        f"run directory {run.path} - report written {_stamp()}",
+        f"run directory {run.path} - report written {report_stamp()}",
     )
     page.paragraph(task.description)
     all_starts = task.test_start_states()
@@ -217,7 +218,7 @@ def write_comparison_report(folder: str | Path, out: str | Path | None = None) -
     record = json.loads((folder / "comparison.json").read_text())
     page = Page(
         f"{record['task']}: controllers side by side",
-        f"{folder} - report written {_stamp()}",
+        f"{folder} - report written {report_stamp()}",
     )
     page.heading("Statistics")
     page.paragraph(f"{record['starts']} test starts.")
@@ -225,7 +226,7 @@ def write_comparison_report(folder: str | Path, out: str | Path | None = None) -
     columns = sorted({k for figures in rows.values() for k in figures})
     page.table(
         ("controller", *columns),
-        [(label, *(_cell(figures.get(c)) for c in columns)) for label, figures in rows.items()],
+        [(label, *(table_cell(f.get(c)) for c in columns)) for label, f in rows.items()],
     )
     pictures = sorted(folder.glob("compare_start*.png"))
     if pictures:
@@ -275,7 +276,8 @@ def _map_bounds(
     return bounds
 
 
-def _cell(value: object) -> str:
+def table_cell(value: object) -> str:
+    """A figure as a report table shows it: floats to 4 significant digits, None empty."""
     if isinstance(value, float):
         return f"{value:.4g}" if np.isfinite(value) else str(value)
     return "" if value is None else str(value)
