@@ -7,20 +7,27 @@ def _load(name="nfq_cartpole_regulator"):
     return importlib.import_module(f"loopfit.bench.scripts.{name}")
 
 
-def test_trial_runs_is_reused_and_failures_are_reported(tmp_path):
+def test_trial_batches_run_are_reused_resumed_and_failures_are_reported(tmp_path):
     from loopfit.bench.executors import guarded
-    from loopfit.bench.nfq_tables import finished_trials, run_trial
+    from loopfit.bench.nfq_tables import batches, finished_trials, run_trials
+    from loopfit.experiment import RunDirectory
 
+    assert batches(range(3, 8), 2) == [[3, 4], [5, 6], [7]]
     overrides = {"nfq": {"rprop": {"epochs": 5}}}
     task = "cartpole-regulator"
-    first = run_trial(task, 0, 2, str(tmp_path), overrides)
+    [first] = run_trials(task, [0], 2, str(tmp_path), overrides)["trials"]
     assert "summary" in first and not first["reused"] and first["summary"]["episodes"] == 2
-    again = run_trial(task, 0, 2, str(tmp_path), overrides)
-    assert again["reused"] and again["summary"] == first["summary"]
-    broken = guarded(run_trial, 1, task, 1, 2, str(tmp_path), {"nfq": {"hidden": [0]}})
-    assert broken["key"] == 1 and "layer sizes" in broken["error"]
-    found = finished_trials(tmp_path, range(0, 2), 2)
-    assert [o["seed"] for o in found] == [0]
+    # seed 0 is reused; seed 2 runs 1 episode, then resumes to 2 in a batch beside seed 0
+    run_trials(task, [2], 1, str(tmp_path), overrides)
+    again = run_trials(task, [0, 2], 2, str(tmp_path), overrides)["trials"]
+    assert again[0]["reused"] and again[0]["summary"] == first["summary"]
+    assert not again[1]["reused"] and again[1]["summary"]["episodes"] == 2
+    metrics = RunDirectory(tmp_path / "trial-002").metrics.read_text().splitlines()
+    assert len(metrics) == 1 + 2  # header and one row per episode, none repeated
+    broken = guarded(run_trials, "1-1", task, [1], 2, str(tmp_path), {"nfq": {"hidden": [0]}})
+    assert broken["key"] == "1-1" and "layer sizes" in broken["error"]
+    found = finished_trials(tmp_path, range(0, 3), 2)
+    assert [o["seed"] for o in found] == [0, 2]
 
 
 def test_parallel_trials_run_in_worker_processes_and_keep_going_after_a_failure():

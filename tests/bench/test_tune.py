@@ -74,3 +74,41 @@ def test_unknown_learner_or_bad_budget_is_a_clear_error(tmp_path):
         tune("pole-balance", "ddpg", 1, tmp_path)
     with pytest.raises(ValueError, match="episodes must be"):
         tune("pole-balance", "nfq", 1, tmp_path, episodes=0)
+
+
+def test_settings_in_one_lockstep_batch_score_as_alone_and_a_broken_one_fails_alone(tmp_path):
+    def sometimes_broken(trial):
+        settings = small_space(trial)
+        if trial.number == 1:
+            settings["nfq"]["hidden"] = [0]
+        return settings
+
+    together = tune(
+        "pole-balance",
+        "nfq",
+        3,
+        tmp_path / "together",
+        episodes=3,
+        seeds=2,
+        batch=3,
+        space=sometimes_broken,
+    )
+    alone = tune(
+        "pole-balance", "nfq", 3, tmp_path / "alone", episodes=3, seeds=2, space=sometimes_broken
+    )
+    states = [t.state for t in together.study.trials]
+    assert states == [t.state for t in alone.study.trials]
+    assert states[1] == optuna.trial.TrialState.FAIL
+    assert "layer sizes must be >= 1" in together.study.trials[1].user_attrs["error"]
+
+    def runs(result):
+        return [
+            [
+                {k: r[k] for k in ("seed", "first_success", "best_cost")}
+                for r in json.loads(t.user_attrs.get("runs", "[]"))
+            ]
+            for t in result.study.trials
+        ]
+
+    assert runs(together) == runs(alone)
+    assert [t.value for t in together.study.trials] == [t.value for t in alone.study.trials]

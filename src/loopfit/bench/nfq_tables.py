@@ -24,28 +24,51 @@ from typing import Any
 import numpy as np
 import yaml
 
-from loopfit.bench.executors import run_parallel, write_json
+from loopfit.bench.executors import read_json, run_parallel, write_json
 from loopfit.bench.store import default_out, publish
 from loopfit.control.baselines import baseline_controllers
-from loopfit.experiment import LearnConfig, RunDirectory, learn
+from loopfit.experiment import LearnConfig, RunDirectory
+from loopfit.experiment.lockstep import learn_many
 from loopfit.experiment.rundir import environment_info
 from loopfit.metrics import evaluate
 from loopfit.tasks import make_task
 
 
-def run_trial(task: str, seed: int, episodes: int, out: str, overrides: dict) -> dict:
-    """One learning run of ``task``; returns its summary as ``{"summary": ..., "reused": ...}``."""
+def run_trials(task: str, seeds: list[int], episodes: int, out: str, overrides: dict) -> dict:
+    """The learning runs of ``task`` with ``seeds``, in lockstep (one worker's batch).
 
-    run_dir = Path(out) / f"trial-{seed:03d}"
-    run = RunDirectory(run_dir)
-    if run.summary.exists():
-        done = run.load_summary()
-        if done.episodes >= episodes:
-            return {"seed": seed, "summary": done.to_dict(), "reused": True}
-    config = LearnConfig.from_dict({**overrides, "task": task, "episodes": episodes, "seed": seed})
-    resume = run.config.exists() and run.transitions.exists()
-    summary = learn(config, run_dir, resume=resume, force=not resume)
-    return {"seed": seed, "summary": summary.to_dict(), "reused": False}
+    Each seed's run directory is ``<out>/trial-NNN``; a finished one (its summary covers
+    ``episodes``) is reused, an interrupted one resumed. Returns ``{"trials": [{"seed",
+    "summary", "reused"}, ...], "wall_s": ...}``, the batch's wall time covering every trial
+    it ran (lockstep trials share it; each summary's own ``wall_s`` is its time in the batch).
+    """
+    started = time.perf_counter()
+    records: dict[int, dict] = {}
+    todo: list[int] = []
+    for seed in seeds:
+        run = RunDirectory(Path(out) / f"trial-{seed:03d}")
+        if run.summary.exists() and run.load_summary().episodes >= episodes:
+            records[seed] = {"seed": seed, "summary": run.load_summary().to_dict(), "reused": True}
+        else:
+            todo.append(seed)
+    if todo:
+        runs = [RunDirectory(Path(out) / f"trial-{seed:03d}") for seed in todo]
+        configs = [
+            LearnConfig.from_dict({**overrides, "task": task, "episodes": episodes, "seed": seed})
+            for seed in todo
+        ]
+        resume = [run.config.exists() and run.transitions.exists() for run in runs]
+        summaries = learn_many(
+            configs, [run.path for run in runs], resume=resume, force=[not r for r in resume]
+        )
+        for seed, summary in zip(todo, summaries, strict=True):
+            records[seed] = {"seed": seed, "summary": summary.to_dict(), "reused": False}
+    return {"trials": [records[seed] for seed in seeds], "wall_s": time.perf_counter() - started}
+
+
+def batches(seeds: range, size: int) -> list[list[int]]:
+    """``seeds`` in consecutive lockstep batches of at most ``size``."""
+    return [list(seeds[i : i + size]) for i in range(0, len(seeds), size)]
 
 
 def finished_trials(out: Path, seeds: range, episodes: int) -> list[dict]:
@@ -202,10 +225,15 @@ def published_comparison(results: dict) -> tuple[list[dict], str]:
     return [row], "training episodes"
 
 
-def _report(outcome: dict) -> None:
-    if "error" in outcome:
-        print(f"trial {outcome['key']}: FAILED {outcome['error']}", flush=True)
+def _report(batch: dict) -> None:
+    if "error" in batch:
+        print(f"trials {batch['key']}: FAILED {batch['error']}", flush=True)
         return
+    for outcome in batch["trials"]:
+        _report_trial(outcome)
+
+
+def _report_trial(outcome: dict) -> None:
     s = outcome["summary"]
     first = s["first_success"]["episode"] if s["first_success"] else "-"
     best = f"{s['best']['cost']:.1f}@{s['best']['episode']}" if s["best"] else "-"
@@ -234,6 +262,13 @@ def main(
     parser.add_argument("--trials", type=int, default=default_trials)
     parser.add_argument("--episodes", type=int, default=default_episodes)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument(
+        "--batch",
+        type=int,
+        default=None,
+        help="trials per lockstep batch, one batch at a time per worker "
+        "(default: the trials shared evenly over the workers)",
+    )
     parser.add_argument("--first-seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=default_out(benchmark))
     parser.add_argument(
@@ -255,6 +290,8 @@ def main(
         args.out = args.out.with_name(args.out.name + "-quick")
     if args.trials < 1 or args.episodes < 1 or args.workers < 1:
         parser.error("--trials, --episodes and --workers must be >= 1")
+    if args.batch is not None and args.batch < 1:
+        parser.error(f"--batch must be >= 1, got {args.batch}")
     overrides: dict = copy.deepcopy(setting or {})
     if args.config is not None:
         overrides = yaml.safe_load(args.config.read_text()) or {}
@@ -264,12 +301,22 @@ def main(
     args.out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     seeds = range(args.first_seed, args.first_seed + args.trials)
+    size = args.batch or -(-args.trials // args.workers)
     if args.report_only:
         outcomes = finished_trials(args.out, seeds, args.episodes)
+        stored = read_json(args.out / "results.json", {})
+        batch_wall_s = stored.get("batch_wall_s", [])
+        size = stored.get("batch", 1)
     else:
-        jobs = [(s, (task, s, args.episodes, str(args.out), overrides)) for s in seeds]
-        outcomes = run_parallel(run_trial, jobs, args.workers, on_result=_report)
-    outcomes.sort(key=lambda o: o.get("seed", o.get("key")))
+        jobs = [
+            (f"{b[0]}-{b[-1]}", (task, b, args.episodes, str(args.out), overrides))
+            for b in batches(seeds, size)
+        ]
+        done = run_parallel(run_trials, jobs, args.workers, on_result=_report)
+        outcomes = [t for batch in done if "error" not in batch for t in batch["trials"]]
+        outcomes += [batch for batch in done if "error" in batch]
+        batch_wall_s = [batch["wall_s"] for batch in done if "error" not in batch]
+    outcomes.sort(key=lambda o: (o.get("seed") is None, o.get("seed", 0), str(o.get("key"))))
     summaries = [o["summary"] for o in outcomes if "summary" in o]
 
     results = {
@@ -279,6 +326,8 @@ def main(
         "trials": args.trials,
         "episodes": args.episodes,
         "workers": args.workers,
+        "batch": size,
+        "batch_wall_s": batch_wall_s,
         "overrides": overrides,
         "environment": environment_info(),
         "wall_s": time.perf_counter() - started,
@@ -300,9 +349,8 @@ def main(
     publish(args.out)
     print()
     print(table(results, paper))
-    trial_wall = sum(results["trial_wall_s"])
     print(
-        f"\n{len(summaries)} finished trials took {trial_wall:.0f} s of trial wall time "
-        f"together: {trial_wall / args.workers:.0f} s on {args.workers} workers; "
-        f"this command {results['wall_s']:.0f} s"
+        f"\n{len(summaries)} finished trials in lockstep batches of {size}: "
+        f"{sum(batch_wall_s):.0f} s of batch wall time together, "
+        f"this command {results['wall_s']:.0f} s on {args.workers} workers"
     )

@@ -3,7 +3,8 @@
 ``loopfit tune TASK --learner nfq --trials N`` samples learner settings (Optuna's TPE sampler,
 seeded), runs each setting as ``--seeds`` learning runs of ``--episodes`` episodes on the
 local worker processes of :func:`loopfit.bench.executors.run_parallel` (one torch thread each),
-and minimises a benchmark figure: the mean over seeds of the episodes to the first successful
+each worker advancing ``--batch`` settings' runs together in lockstep
+(:func:`~loopfit.experiment.lockstep.learn_many`: every run as it would be alone), and minimises a benchmark figure: the mean over seeds of the episodes to the first successful
 policy (NFQ 2005's Table 3 figure), a run without one counting ``2 x episodes``. The study
 lives in ``OUT/study.db`` (SQLite), so an interrupted search resumes: finished trials stay,
 the trials that were running are asked again. A setting whose runs fail is recorded as a
@@ -23,8 +24,9 @@ from typing import Any
 import yaml
 
 from loopfit.bench.executors import run_parallel, write_json
-from loopfit.experiment import LearnConfig, learn
+from loopfit.experiment import LearnConfig
 from loopfit.experiment.config import merged_settings
+from loopfit.experiment.lockstep import learn_many
 
 SearchSpace = Callable[[Any], dict[str, Any]]
 """Maps an ``optuna.Trial`` to LearnConfig overrides (a dict for ``LearnConfig.from_dict``)."""
@@ -60,18 +62,61 @@ class TuneResult:
     study: Any
 
 
-def evaluate_setting(
-    overrides: dict[str, Any], task: str, episodes: int, seed: int, out: str
-) -> dict[str, Any]:
-    """One learning run of a setting; its episodes to the first success and best cost."""
+Run = tuple[dict[str, Any], int, str]
+"""One learning run of a search: a setting's LearnConfig overrides, a seed, its folder."""
+
+
+def evaluate_settings(runs: list[Run], task: str, episodes: int) -> dict[str, Any]:
+    """The learning runs of a worker's batch, in lockstep; per run its episodes to the first
+    success and best cost, in order (``{"runs": [...]}``)."""
     import torch
 
     torch.set_num_threads(1)
-    config = LearnConfig.from_dict({**overrides, "task": task, "episodes": episodes, "seed": seed})
-    summary = learn(config, out, force=True)
-    first = summary.first_success.episode if summary.first_success else None
-    best = summary.best.cost if summary.best else None
-    return {"seed": seed, "first_success": first, "best_cost": best, "wall_s": summary.wall_s}
+    configs = [
+        LearnConfig.from_dict({**overrides, "task": task, "episodes": episodes, "seed": seed})
+        for overrides, seed, _ in runs
+    ]
+    summaries = learn_many(configs, [out for _, _, out in runs], force=True)
+    return {
+        "runs": [
+            {
+                "seed": summary.seed,
+                "first_success": summary.first_success.episode if summary.first_success else None,
+                "best_cost": summary.best.cost if summary.best else None,
+                "wall_s": summary.wall_s,
+            }
+            for summary in summaries
+        ]
+    }
+
+
+def evaluate_batches(
+    batches: list[list[tuple[Any, Run]]],
+    task: str,
+    episodes: int,
+    workers: int,
+    executor: str | None,
+) -> dict[Any, dict[str, Any]]:
+    """Every keyed run of ``batches`` (one lockstep batch per job), its record by key.
+
+    A batch that raises is run again one run at a time, so that the error is the record of
+    the run that caused it and its batch-mates still count.
+    """
+    jobs = [(k, ([run for _, run in batch], task, episodes)) for k, batch in enumerate(batches)]
+    records: dict[Any, dict[str, Any]] = {}
+    retry: list[tuple[Any, Run]] = []
+    for done in run_parallel(evaluate_settings, jobs, workers, executor=executor):
+        batch = batches[done["key"]]
+        if "error" in done:
+            retry += batch if len(batch) > 1 else []
+            if len(batch) == 1:
+                records[batch[0][0]] = {"error": done["error"]}
+            continue
+        for (key, _), record in zip(batch, done["runs"], strict=True):
+            records[key] = record
+    if retry:
+        records.update(evaluate_batches([[r] for r in retry], task, episodes, workers, executor))
+    return records
 
 
 def objective(records: list[dict[str, Any]], episodes: int) -> float:
@@ -91,6 +136,7 @@ def tune(
     episodes: int = 50,
     seeds: int = 1,
     workers: int = 1,
+    batch: int = 1,
     seed: int = 0,
     space: SearchSpace | None = None,
     fixed: dict[str, Any] | None = None,
@@ -98,7 +144,8 @@ def tune(
 ) -> TuneResult:
     """Run (or resume) the search until ``trials`` trials have finished; see the module doc.
 
-    ``fixed`` are LearnConfig overrides every trial shares (the sampled ones win); ``space``
+    Each round asks ``workers x batch`` settings and gives every worker the runs of
+    ``batch`` of them as one lockstep batch. ``fixed`` are LearnConfig overrides every trial shares (the sampled ones win); ``space``
     replaces the learner's registered search space; ``executor`` is
     :func:`~loopfit.bench.executors.run_parallel`'s (``"local"``, ``"ray"``, ``"ray:ADDRESS"``).
     """
@@ -110,7 +157,8 @@ def tune(
                 f"no search space for learner {learner!r}; registered: {', '.join(SEARCH_SPACES)}"
             )
         space = SEARCH_SPACES[learner]
-    for name, value in (("trials", trials), ("episodes", episodes), ("seeds", seeds)):
+    checked = (("trials", trials), ("episodes", episodes), ("seeds", seeds), ("batch", batch))
+    for name, value in checked:
         if not isinstance(value, int) or value < 1:
             raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
     out = Path(out)
@@ -126,29 +174,20 @@ def tune(
     _requeue_interrupted(study)
     started = time.perf_counter()
     while (done := _finished(study)) < trials:
-        batch = [study.ask() for _ in range(min(max(workers, 1), trials - done))]
-        settings = {}
-        for t in batch:
+        asked = [study.ask() for _ in range(min(workers * batch, trials - done))]
+        runs: list[tuple[Any, Run]] = []
+        for t in asked:
             overrides = merged_settings({**(fixed or {}), "learner": learner}, space(t))
             t.set_user_attr("overrides", json.dumps(overrides))
-            settings[t.number] = overrides
-        jobs = [
-            (
-                (t.number, s),
-                (
-                    settings[t.number],
-                    task,
-                    episodes,
-                    s,
-                    str(out / f"trial-{t.number:04d}" / f"seed-{s}"),
-                ),
-            )
-            for t in batch
-            for s in range(seeds)
-        ]
-        records = run_parallel(evaluate_setting, jobs, workers, executor=executor)
-        for t in batch:
-            mine = [r for r in records if r["key"][0] == t.number]
+            runs += [
+                ((t.number, s), (overrides, s, str(out / f"trial-{t.number:04d}" / f"seed-{s}")))
+                for s in range(seeds)
+            ]
+        size = -(-len(runs) // workers)
+        lockstep = [runs[i : i + size] for i in range(0, len(runs), size)]
+        records = evaluate_batches(lockstep, task, episodes, workers, executor)
+        for t in asked:
+            mine = [records[(t.number, s)] for s in range(seeds)]
             errors = [r["error"] for r in mine if "error" in r]
             if errors:
                 t.set_user_attr("error", errors[0])

@@ -19,6 +19,9 @@ def tune_command(
     episodes: Annotated[int, typer.Option(min=1, help="episodes per learning run")] = 50,
     seeds: Annotated[int, typer.Option(min=1, help="learning runs per setting")] = 1,
     workers: Annotated[int, typer.Option(min=1, help="worker processes")] = 1,
+    batch: Annotated[
+        int, typer.Option(min=1, help="settings per worker, their runs advanced in lockstep")
+    ] = 1,
     seed: Annotated[int, typer.Option(help="seed of the sampler")] = 0,
     out: Annotated[
         Path | None, typer.Option(help="study folder (default runs/tune/<task>)")
@@ -40,6 +43,7 @@ def tune_command(
             episodes=episodes,
             seeds=seeds,
             workers=workers,
+            batch=batch,
             seed=seed,
             executor=executor,
         )

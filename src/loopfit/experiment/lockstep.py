@@ -41,13 +41,13 @@ def learn_many(
     configs: Sequence[LearnConfig],
     outs: Sequence[str | Path],
     *,
-    force: bool = False,
-    resume: bool = False,
+    force: bool | Sequence[bool] = False,
+    resume: bool | Sequence[bool] = False,
     callback: Callable[[int, EpisodeReport], None] | None = None,
 ) -> list[LearnSummary]:
     """Learn with every config of ``configs`` in lockstep, trial k writing ``outs[k]``.
 
-    ``force`` and ``resume`` apply to every run directory as in
+    ``force`` and ``resume`` (one for all, or one per trial) prepare each run directory as in
     :func:`~loopfit.experiment.run.learn`. ``callback(k, report)`` follows every round of
     trial k. Returns the trials' summaries, in order.
     """
@@ -56,10 +56,12 @@ def learn_many(
             f"learn_many needs one output folder per config, got {len(configs)} "
             f"configs and {len(outs)} folders"
         )
+    forces = _per_trial(force, len(configs), "force")
+    resumes = _per_trial(resume, len(configs), "resume")
     with contextlib.ExitStack() as stack:
         trials = [
-            stack.enter_context(Trial(config, out, force=force, resume=resume))
-            for config, out in zip(configs, outs, strict=True)
+            stack.enter_context(Trial(config, out, force=f, resume=r))
+            for config, out, f, r in zip(configs, outs, forces, resumes, strict=True)
         ]
         active = [k for k, trial in enumerate(trials) if not trial.done]
         while active:
@@ -73,6 +75,16 @@ def learn_many(
                     callback(k, report)
             active = [k for k in active if not trials[k].done]
     return [trial.finish() for trial in trials]
+
+
+def _per_trial(value: bool | Sequence[bool], n: int, name: str) -> list[bool]:
+    """``value`` for each of ``n`` trials: one flag for all, or one per trial."""
+    if isinstance(value, bool):
+        return [value] * n
+    flags = [bool(v) for v in value]
+    if len(flags) != n:
+        raise ValueError(f"learn_many needs one {name} flag per config, got {len(flags)} for {n}")
+    return flags
 
 
 # -- fitting ------------------------------------------------------------------------------

@@ -10,7 +10,7 @@ data after every episode, the greedy policy tested on the task's 1000 starts aft
 
 - ``loopfit-nfq``: the recorded Table 2 setting (``bench/configs/nfq-mountaincar.yaml``: two
   NFQ iterations per episode from fresh weights, hint-to-goal), run by
-  :func:`loopfit.bench.nfq_tables.run_trial`;
+  :func:`loopfit.bench.nfq_tables.run_trials`;
 - ``mushroom-fqi``: MushroomRL 1.10.2's FQI (Ernst et al. 2005) with one extra-trees ensemble
   per action (50 trees, min_samples_split 5, min_samples_leaf 2: MushroomRL's car-on-hill
   example) and ``--fqi-iterations`` iterations (default 50: the task's gamma is 1, so the
@@ -40,7 +40,7 @@ from loopfit.bench.executors import (
     run_parallel,
     write_results,
 )
-from loopfit.bench.nfq_tables import run_trial as table_trial
+from loopfit.bench.nfq_tables import run_trials as table_trials
 from loopfit.bench.scripts import nfq_mountaincar
 from loopfit.bench.store import default_out
 from loopfit.control import RandomController
@@ -116,7 +116,7 @@ def _run_fqi(seed: int, episodes: int, run_dir: Path, fqi_iterations: int) -> di
 
 def _run_nfq(seed: int, episodes: int, run_dir: Path) -> dict:
     overrides = copy.deepcopy(nfq_mountaincar.SETTING)
-    summary = table_trial(TASK, seed, episodes, str(run_dir), overrides)["summary"]
+    summary = table_trials(TASK, [seed], episodes, str(run_dir), overrides)["trials"][0]["summary"]
 
     def point(record: dict | None) -> dict | None:
         if not record:
