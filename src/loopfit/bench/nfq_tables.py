@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from loopfit.bench import arithmetic
 from loopfit.bench.executors import read_json, run_parallel, write_json
 from loopfit.bench.store import default_out, publish
 from loopfit.control.baselines import baseline_controllers
@@ -189,8 +190,43 @@ def table(results: dict, paper: dict) -> str:
 
 
 def render(results: dict) -> str:
-    """:func:`table` of stored results, beside the published rows they hold (``paper``)."""
-    return table(results, results.get("paper") or {})
+    """:func:`table` of stored results, beside the published rows they hold (``paper``), and
+    the run's time against its arithmetic lower bound where it was measured."""
+    text = table(results, results.get("paper") or {})
+    bound = results.get("arithmetic")
+    if not bound:
+        return text
+    return text + "\n\n" + bound_line(results["wall_s"], bound)
+
+
+def bound_line(wall_s: float, bound: dict) -> str:
+    """The run's wall time beside its lower bound (:mod:`loopfit.bench.arithmetic`)."""
+    return (
+        f"wall time {_fmt_time(wall_s)}; arithmetic lower bound on {bound['cores']} cores "
+        f"{_fmt_time(bound['bound_s'])} (fits: {bound['fit_gflop']:,.0f} GFLOP at the "
+        f"{bound['matmul_peak_gflop_s']:.1f} GFLOP/s matrix-product peak, "
+        f"{_fmt_time(bound['fits_s'])}; complete tests: {bound['test_state_cycles']:.3g} plant "
+        f"steps at {bound['plant_step_ns']:.0f} ns, {_fmt_time(bound['tests_s'])})"
+    )
+
+
+def measured_bound(task: str, out: Path, seeds: range, cores: int) -> dict | None:
+    """The arithmetic lower bound of the finished NFQ trials under ``out``, with this
+    machine's rates measured now (``None`` for other learners or without a finished trial)."""
+    works = []
+    for seed in seeds:
+        run = RunDirectory(out / f"trial-{seed:03d}")
+        if not run.summary.exists():
+            continue
+        config = LearnConfig.load(run.config)
+        if config.learner != "nfq" or config.settings.optimiser != "rprop":
+            return None
+        works.append(arithmetic.trial_work(run.path))
+    if not works:
+        return None
+    flop_s = arithmetic.matmul_peak(repeats=10)
+    step_s = arithmetic.plant_step_seconds(make_task(task))
+    return arithmetic.lower_bound(works, flop_s, step_s, cores)
 
 
 def _leading_number(value: Any) -> float | None:
@@ -345,10 +381,17 @@ def main(
         "errors": [o for o in outcomes if "error" in o],
         "per_trial": outcomes,
     }
+    if args.report_only:
+        results["wall_s"] = stored.get("wall_s", results["wall_s"])
+        if stored.get("arithmetic"):
+            results["arithmetic"] = stored["arithmetic"]
+    elif not args.quick:
+        cores = min(args.workers, os.cpu_count() or 1)
+        results["arithmetic"] = measured_bound(task, args.out, seeds, cores)
     write_json(args.out / "results.json", results)
     publish(args.out)
     print()
-    print(table(results, paper))
+    print(render(results))
     print(
         f"\n{len(summaries)} finished trials in lockstep batches of {size}: "
         f"{sum(batch_wall_s):.0f} s of batch wall time together, "

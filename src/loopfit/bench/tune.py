@@ -4,7 +4,8 @@
 seeded), runs each setting as ``--seeds`` learning runs of ``--episodes`` episodes on the
 local worker processes of :func:`loopfit.bench.executors.run_parallel` (one torch thread each),
 each worker advancing ``--batch`` settings' runs together in lockstep
-(:func:`~loopfit.experiment.lockstep.learn_many`: every run as it would be alone), and minimises a benchmark figure: the mean over seeds of the episodes to the first successful
+(:func:`~loopfit.experiment.lockstep.learn_many`: every run as it would be alone), and
+minimises a benchmark figure: the mean over seeds of the episodes to the first successful
 policy (NFQ 2005's Table 3 figure), a run without one counting ``2 x episodes``. The study
 lives in ``OUT/study.db`` (SQLite), so an interrupted search resumes: finished trials stay,
 the trials that were running are asked again. A setting whose runs fail is recorded as a
@@ -145,8 +146,9 @@ def tune(
     """Run (or resume) the search until ``trials`` trials have finished; see the module doc.
 
     Each round asks ``workers x batch`` settings and gives every worker the runs of
-    ``batch`` of them as one lockstep batch. ``fixed`` are LearnConfig overrides every trial shares (the sampled ones win); ``space``
-    replaces the learner's registered search space; ``executor`` is
+    ``batch`` of them as one lockstep batch. ``fixed`` are LearnConfig overrides every trial
+    shares (the sampled ones win); ``space`` replaces the learner's registered search space;
+    ``executor`` is
     :func:`~loopfit.bench.executors.run_parallel`'s (``"local"``, ``"ray"``, ``"ray:ADDRESS"``).
     """
     import optuna

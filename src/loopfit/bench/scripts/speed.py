@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from loopfit.bench.arithmetic import fit_flops, matmul_peak, seconds
 from loopfit.bench.scripts import nfq_mountaincar, quadrotor_study
 from loopfit.control.baselines import lqr_design
 from loopfit.experiment import LearnConfig, learn
@@ -88,30 +89,6 @@ def fit_timings(
     return rows
 
 
-def fit_flops(topology: tuple[int, ...], patterns: int, epochs: int) -> int:
-    """Floating-point operations of a fit's matrix products, 2 per multiply-add: per pattern
-    and epoch the forward pass (2 in out per layer), the weight gradients (the same) and the
-    deltas below the output layer (2 in out per layer above the first). Activations, their
-    derivatives and the optimiser are not counted (5-5-5-1: 280 per pattern, 11 sigmoids)."""
-    products = [i * o for i, o in zip(topology[:-1], topology[1:], strict=True)]
-    return (2 * sum(products) * 2 + 2 * sum(products[1:])) * patterns * epochs
-
-
-def matmul_peak(repeats: int, size: int = 1024) -> float:
-    """The core's measured float32 arithmetic rate [FLOP/s]: the best of ``repeats`` torch
-    ``size`` x ``size`` matrix products (2 size^3 operations each) on one thread."""
-    a, b = torch.rand(size, size), torch.rand(size, size)
-    a @ b  # warm-up
-    best = min(_seconds(lambda: a @ b) for _ in range(repeats))
-    return 2 * size**3 / best
-
-
-def _seconds(run) -> float:
-    start = time.perf_counter()
-    run()
-    return time.perf_counter() - start
-
-
 def batched_fit_timing(n_nets: int, patterns: int, epochs: int, repeats: int) -> dict:
     """``n_nets`` 5-5-5-1 networks, each on its own ``patterns`` patterns, ``epochs`` Rprop
     epochs: ``fit_many`` of all beside ``fit`` one by one, one network each way, and the
@@ -132,7 +109,7 @@ def batched_fit_timing(n_nets: int, patterns: int, epochs: int, repeats: int) ->
     fitter.fit_many(nets(1), [inputs[0][:500]], [targets[0][:500]])  # load the kernel
 
     def best(run) -> float:
-        return min(_seconds(run) for _ in range(repeats))
+        return min(seconds(run) for _ in range(repeats))
 
     one, all_nets = nets(1), nets(n_nets)
     timings = {
@@ -415,10 +392,8 @@ def _batched_fit_table(b: dict | None) -> list[str]:
         "| speed-up over `fit` | share of the matmul peak |",
         "|---|---|---|---|",
     ]
-    for name, seconds, reference, fraction in rows:
-        lines.append(
-            f"| {name} | {seconds:.3f} | {reference / seconds:.1f}x | {100 * fraction:.1f} % |"
-        )
+    for name, took, reference, fraction in rows:
+        lines.append(f"| {name} | {took:.3f} | {reference / took:.1f}x | {100 * fraction:.1f} % |")
     lines += [
         "",
         f"({b['flops_per_fit'] / 1e9:.2f} GFLOP of matrix products per fit; the core's "
