@@ -218,3 +218,21 @@ def test_learn_seeds_in_lockstep_writes_a_directory_per_seed_and_a_summary(tmp_p
         assert result.exit_code == 2 and "--seeds" in result.output and "0-9" in result.output
     result = runner.invoke(app, [*args, "--seeds", "0-1", "--seed", "2"])
     assert result.exit_code == 2 and "either --seed or --seeds" in result.output
+
+
+def test_tune_shares_set_settings_and_runs_lockstep_batches(tmp_path):
+    import json
+
+    import yaml
+
+    out = tmp_path / "tune"
+    args = ["tune", "pole-balance", "--trials", "2", "--episodes", "2", "--batch", "2"]
+    args += ["--set", "rprop.weight_decay=1e-5", "--set", "rprop.kernel=compiled"]
+    args += ["--out", str(out)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    trials = json.loads((out / "results.json").read_text())["trials"]
+    assert [t["state"] for t in trials] == ["COMPLETE", "COMPLETE"]
+    rprop = yaml.safe_load((out / "best.yaml").read_text())["settings"]["rprop"]
+    assert rprop["kernel"] == "compiled" and rprop["weight_decay"] == 1e-5
+    assert rprop["epochs"] in (100, 300, 600)  # sampled: the space's settings win

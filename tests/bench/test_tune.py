@@ -16,7 +16,7 @@ def small_space(trial):
     """Two knobs with tiny budgets, so a trial is a second or two."""
     return {
         "iterations_per_episode": trial.suggest_int("iterations_per_episode", 1, 2),
-        "nfq": {
+        "settings": {
             "hidden": [trial.suggest_categorical("width", [3, 5])] * 2,
             "rprop": {"epochs": 10},
         },
@@ -46,7 +46,7 @@ def test_a_failing_setting_is_a_failed_trial_not_the_end(tmp_path):
     def sometimes_broken(trial):
         settings = small_space(trial)
         if trial.number == 0:
-            settings["nfq"]["hidden"] = [0]  # rejected by NFQConfig inside the run
+            settings["settings"]["hidden"] = [0]  # rejected by NFQConfig inside the run
         return settings
 
     result = tune("pole-balance", "nfq", 2, tmp_path, episodes=2, space=sometimes_broken)
@@ -80,7 +80,7 @@ def test_settings_in_one_lockstep_batch_score_as_alone_and_a_broken_one_fails_al
     def sometimes_broken(trial):
         settings = small_space(trial)
         if trial.number == 1:
-            settings["nfq"]["hidden"] = [0]
+            settings["settings"]["hidden"] = [0]
         return settings
 
     together = tune(

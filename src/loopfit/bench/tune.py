@@ -40,7 +40,7 @@ def nfq_space(trial: Any) -> dict[str, Any]:
     hidden = trial.suggest_categorical("hidden", ["5,5", "10,10", "20,20", "32,32"])
     return {
         "iterations_per_episode": trial.suggest_int("iterations_per_episode", 1, 3),
-        "nfq": {
+        "settings": {
             "hidden": [int(h) for h in hidden.split(",")],
             "reinitialise": trial.suggest_categorical("reinitialise", [True, False]),
             "hint_to_goal_repeat": trial.suggest_categorical("hint_to_goal_repeat", [0, 10, 100]),

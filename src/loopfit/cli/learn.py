@@ -11,7 +11,6 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import json
-import re
 from collections.abc import Callable
 from dataclasses import MISSING, dataclass, fields
 from pathlib import Path
@@ -21,7 +20,7 @@ import typer
 import yaml
 from rich.table import Table
 
-from loopfit.cli.common import console, fail, single_thread, task_named
+from loopfit.cli.common import console, fail, parse_settings, put_setting, single_thread, task_named
 from loopfit.cli.report import report_or_fail, trajectory_plot, write_plots
 from loopfit.experiment import LearnConfig, learn, learn_many, learn_offline
 from loopfit.experiment.config import merged_settings, upgraded
@@ -157,33 +156,6 @@ def _with_shorthands(command: Callable[..., None]) -> Callable[..., None]:
     return command
 
 
-_SCIENTIFIC = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
-
-
-def _put(mapping: dict, path: str, value: Any) -> None:
-    """Set ``value`` at the dotted ``path`` of the nested ``mapping``."""
-    *parents, leaf = path.split(".")
-    node = mapping
-    for parent in parents:
-        node = node.setdefault(parent, {})
-    node[leaf] = value
-
-
-def _parse_settings(items: list[str]) -> dict:
-    """``["critic_hidden=[20, 20]", "rprop.epochs=100"]`` as a nested dict (YAML values)."""
-    settings: dict = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise typer.BadParameter(f"--set expects KEY=VALUE, got {item!r}")
-        parsed = yaml.safe_load(value)
-        # YAML 1.1 reads 1e-5 (no dot) as a string; a number is meant
-        if isinstance(parsed, str) and _SCIENTIFIC.fullmatch(parsed.strip()):
-            parsed = float(parsed)
-        _put(settings, key, parsed)
-    return settings
-
-
 def _read_config_file(path: Path, task: str) -> dict:
     """A YAML mapping of LearnConfig settings (bench/configs/*.yaml), checked against TASK."""
     try:
@@ -212,7 +184,9 @@ def learn_settings(file_settings: dict, given: dict[str, Any], options: dict) ->
     for shorthand in SHORTHANDS:
         value = given.get(shorthand.name)
         if value is not None:
-            _put(settings, shorthand.path, shorthand.convert(value) if shorthand.convert else value)
+            put_setting(
+                settings, shorthand.path, shorthand.convert(value) if shorthand.convert else value
+            )
     settings["settings"] = merged_settings(dict(settings.get("settings") or {}), options)
     if settings.get("prior") is not None:
         settings["prior_episodes"] = max(settings.get("prior_episodes") or 0, 1)
@@ -284,7 +258,7 @@ def _learn_command(
     task_obj = task_named(task)
     out = out or Path("runs") / task
     file_settings = {} if config_file is None else _read_config_file(config_file, task)
-    settings = learn_settings(file_settings, given, _parse_settings(option or []))
+    settings = learn_settings(file_settings, given, parse_settings(option or []))
     try:
         config = LearnConfig.from_dict({**settings, "task": task})
     except (TypeError, ValueError) as e:

@@ -9,7 +9,7 @@ import typer
 from rich.table import Table
 
 from loopfit.bench.tune import tune
-from loopfit.cli.common import console, fail, single_thread, task_named
+from loopfit.cli.common import console, fail, parse_settings, single_thread, task_named
 
 
 def tune_command(
@@ -25,6 +25,14 @@ def tune_command(
     seed: Annotated[int, typer.Option(help="seed of the sampler")] = 0,
     out: Annotated[
         Path | None, typer.Option(help="study folder (default runs/tune/<task>)")
+    ] = None,
+    option: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            help="a learner setting every trial shares, KEY=VALUE as for loopfit learn "
+            "(rprop.kernel=compiled); the sampled settings win",
+        ),
     ] = None,
     executor: Annotated[
         str, typer.Option(help="local (worker processes), ray, or ray:ADDRESS")
@@ -44,6 +52,7 @@ def tune_command(
             seeds=seeds,
             workers=workers,
             batch=batch,
+            fixed={"settings": parse_settings(option or [])},
             seed=seed,
             executor=executor,
         )
