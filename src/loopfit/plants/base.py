@@ -4,11 +4,18 @@ A plant is the physical system alone (state, input, dynamics). What the controll
 lives in a :class:`loopfit.tasks.Task`. Plants are pure: ``derivatives(x, u, params)`` maps a
 batch of states ``x`` of shape ``(B, n)`` and inputs ``u`` of shape ``(B, m)`` to the time
 derivatives ``dx/dt`` of shape ``(B, n)``; parameters are a frozen dataclass so a variant is one
-``dataclasses.replace`` away (the gymnax convention).
+``dataclasses.replace`` away (the gymnax convention): :meth:`Plant.with_parameters` gives the
+plant with some of them changed (a plant variant for robustness tests).
+
+A plant that wraps another (a history, a delay, an integrating input, an action repeat) keeps
+it as ``base``; its parameters are the base plant's, and changing them rebuilds the wrapper on
+the changed base plant.
 """
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -133,6 +140,39 @@ class Plant(ABC):
                 f"valid: {', '.join(self.state_names)}"
             ) from None
 
+    # -- named parameters -------------------------------------------------------------------
+    @property
+    def parameters(self) -> Any:
+        """The frozen dataclass of named physical parameters (``params``, a wrapper's base
+        plant's, or what a plant derives ``params`` from, e.g. the bus suspension's masses)."""
+        base = getattr(self, "base", None)
+        return base.parameters if isinstance(base, Plant) else self.params
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """Names of the fields of :attr:`parameters` (empty for a plant without named ones)."""
+        parameters = self.parameters
+        if not dataclasses.is_dataclass(parameters) or isinstance(parameters, type):
+            return ()
+        return tuple(f.name for f in dataclasses.fields(parameters))
+
+    def with_parameters(self, **values: Any) -> Plant:
+        """This plant (same period, integrator and variables) with the named parameters replaced.
+
+        A copy whose ``params`` is ``dataclasses.replace(params, **values)`` (validated by the
+        parameter dataclass); a wrapper is rebuilt on its base plant's ``with_parameters``.
+        Subclasses that derive ``params`` from other parameters override it. Anything a step
+        computes from the parameters must therefore be read from ``params`` at step time.
+        """
+        plant = copy.copy(self)
+        base = getattr(self, "base", None)
+        if isinstance(base, Plant):
+            plant.base = base.with_parameters(**values)  # type: ignore[attr-defined]
+            plant.params = plant.base.params  # type: ignore[attr-defined]
+        else:
+            plant.params = replace_parameters(self, self.params, values)
+        return plant
+
     @staticmethod
     @abstractmethod
     def derivatives(x: np.ndarray, u: np.ndarray, params: Any) -> np.ndarray:
@@ -214,3 +254,16 @@ class Plant(ABC):
         Ad = ((self.step(x0 + ex, uu) - self.step(x0 - ex, uu)) / (2 * eps)).T
         Bd = ((self.step(xx, u0 + eu) - self.step(xx, u0 - eu)) / (2 * eps)).T
         return Ad, Bd
+
+
+def replace_parameters(plant: Plant, parameters: Any, values: dict[str, Any]) -> Any:
+    """``dataclasses.replace(parameters, **values)``, with one-line errors for unknown names."""
+    names = plant.parameter_names
+    if not names:
+        raise ValueError(f"plant {plant.name!r} has no named parameters to change")
+    unknown = [key for key in values if key not in names]
+    if unknown:
+        raise ValueError(
+            f"plant {plant.name!r} has no parameter {unknown[0]!r}; valid: {', '.join(names)}"
+        )
+    return dataclasses.replace(parameters, **values)

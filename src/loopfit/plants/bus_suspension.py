@@ -57,10 +57,11 @@ Version history
 from __future__ import annotations
 
 from dataclasses import astuple, dataclass
+from typing import Any
 
 import numpy as np
 
-from loopfit.plants.base import Integrator, Variable
+from loopfit.plants.base import Integrator, Variable, replace_parameters
 from loopfit.plants.linear import LinearParams, LinearPlant
 
 
@@ -151,3 +152,13 @@ class BusSuspension(LinearPlant):
         super().__init__(
             self.physical_params.linear_params(), dt_s, integrator or Integrator("rk4", 40)
         )
+
+    @property
+    def parameters(self) -> BusSuspensionParams:
+        """The masses, stiffnesses and dampings from which ``params`` (A, B) is derived."""
+        return self.physical_params
+
+    def with_parameters(self, **values: Any) -> BusSuspension:
+        """The bus suspension with physical parameters replaced and (A, B) derived anew."""
+        changed = replace_parameters(self, self.physical_params, values)
+        return BusSuspension(changed, self.dt_s, self.integrator)

@@ -80,8 +80,17 @@ class CartPole(Plant):
         integrator: Integrator | None = None,
     ) -> None:
         super().__init__(params or CartPoleParams(), dt_s, integrator or Integrator("rk4", 10))
-        self._param_array = self.params.as_array()
-        self._param_floats = tuple(float(v) for v in self._param_array)
+        self._kernel_parameters()
+
+    def _kernel_parameters(self) -> tuple[float, ...]:
+        """``params`` as the compiled step reads them, derived again whenever ``params`` is
+        another object (a plant from :meth:`with_parameters`): never stale, one identity check
+        per step."""
+        if getattr(self, "_kernel_params_of", None) is not self.params:
+            self._param_array = self.params.as_array()
+            self._param_floats = tuple(float(v) for v in self._param_array)
+            self._kernel_params_of = self.params
+        return self._param_floats
 
     @staticmethod
     def derivatives(x: np.ndarray, u: np.ndarray, params: CartPoleParams) -> np.ndarray:
@@ -104,10 +113,11 @@ class CartPole(Plant):
         # The compiled kernels compute the same RK4 and Euler steps as the generic path (see
         # loopfit.plants._kernels); tests hold them together to 1e-12 and to Gymnasium's step.
         rk4 = self.integrator.method == "rk4"
+        floats = self._kernel_parameters()  # read at every step, so a changed plant steps as such
         if self.is_plain_batch(x, u):
             # the common case, validated above: straight to the compiled loop (batch-1 speed)
             jit = _kernels._cartpole_rk4_step_jit if rk4 else _kernels._cartpole_euler_step_jit
-            return jit(x, u.reshape(-1), *self._param_floats, self.dt_s, self.integrator.substeps)
+            return jit(x, u.reshape(-1), *floats, self.dt_s, self.integrator.substeps)
         x, u = self.check_batch(x, u)
         kernel = _kernels.cartpole_rk4_step if rk4 else _kernels.cartpole_euler_step
         return kernel(
