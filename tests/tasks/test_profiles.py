@@ -43,6 +43,12 @@ def test_problems_name_what_does_not_fit():
     problems = profile_problems(dataclasses.replace(task, profile=profile))
     assert any("map variables" in p for p in problems)
     assert any("LQR weights Q (3, 3)" in p for p in problems)
+    profile = TaskProfile(main_parameter="mass", observation_ranges=(1.0, 2.0))
+    problems = profile_problems(dataclasses.replace(task, profile=profile))
+    assert any("main parameter 'mass' not one of plant 'cartpole'" in p for p in problems)
+    assert any("2 observation ranges for an observation of 4 columns" in p for p in problems)
+    with pytest.raises(ValueError, match="observation_ranges must be finite numbers >= 0"):
+        TaskProfile(observation_ranges=(1.0, -1.0))
 
 
 def test_a_profile_lists_lqr_exactly_with_its_weights():

@@ -141,6 +141,13 @@ class TaskProfile:
     (``"lqr"`` among them exactly when ``lqr`` gives its weights); ``pid`` is the GA-tuned PID
     recorded for the task; ``map_variables`` the two state variables of its value map (default:
     the first two); ``picture`` draws one frame of its plant (``None``: no picture).
+
+    For the robustness variants (:mod:`loopfit.tasks.robustness`): ``main_parameter`` names the
+    plant parameter (a field of ``Plant.parameters``) that a parameter change varies, the
+    plant's main mass or gain; ``observation_ranges`` gives the range (max - min, in the
+    variable's unit) of each observed column, which scales the sensor noise; 0 marks a column
+    that is not measured (the controller's own held input), so it gets no noise. Without
+    ranges, a task that observes its plant state takes the widths of its working set.
     """
 
     designed: tuple[str, ...] = ()
@@ -148,8 +155,18 @@ class TaskProfile:
     pid: PIDPreset | None = None
     map_variables: tuple[str, str] | None = None
     picture: Picture | None = None
+    main_parameter: str | None = None
+    observation_ranges: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
+        if self.observation_ranges is not None:
+            ranges = tuple(float(r) for r in np.atleast_1d(self.observation_ranges))
+            if not ranges or not all(np.isfinite(r) and r >= 0 for r in ranges):
+                raise ValueError(
+                    "observation_ranges must be finite numbers >= 0, one per observed column; "
+                    f"got {self.observation_ranges!r}"
+                )
+            object.__setattr__(self, "observation_ranges", ranges)
         object.__setattr__(self, "designed", tuple(self.designed))
         if len(set(self.designed)) != len(self.designed):
             raise ValueError(f"designed controller kinds repeat: {self.designed}")
@@ -167,9 +184,14 @@ class TaskProfile:
         return (state_names[0], state_names[1]) if len(state_names) >= 2 else None
 
     def without_designs(self) -> TaskProfile:
-        """Only the picture and the map variables: the profile of a task whose plant or
-        observation a transformation changed, so that no design applies as it stands."""
-        return TaskProfile(map_variables=self.map_variables, picture=self.picture)
+        """Only the picture, the map variables and the main parameter: the profile of a task
+        whose plant or observation a transformation changed, so that no design (and no range of
+        the observed columns) applies as it stands; the wrapped plant's parameters stay."""
+        return TaskProfile(
+            map_variables=self.map_variables,
+            picture=self.picture,
+            main_parameter=self.main_parameter,
+        )
 
 
 def profile_problems(task: Task) -> list[str]:
@@ -177,7 +199,8 @@ def profile_problems(task: Task) -> list[str]:
 
     The map variables must be state variables of the plant, the LQR weights must match the
     state and input dimensions (and a design at the hint state needs one), the PID's channel
-    and held-input columns must lie in the observation, and a PID drives one input.
+    and held-input columns must lie in the observation, a PID drives one input, the main
+    parameter is one of the plant's and there is one observation range per observed column.
     """
     profile, plant = task.profile, task.plant
     found = []
@@ -205,6 +228,18 @@ def profile_problems(task: Task) -> list[str]:
             found.append(f"PID columns {used} outside the observation's {columns}")
         if plant.input_dim != 1:
             found.append(f"a PID drives one input; the plant has {plant.input_dim}")
+    if profile.main_parameter is not None and profile.main_parameter not in (plant.parameter_names):
+        found.append(
+            f"main parameter {profile.main_parameter!r} not one of plant {plant.name!r}'s "
+            f"parameters {plant.parameter_names}"
+        )
+    if profile.observation_ranges is not None:
+        columns = task.observation(task.test_start_states(1, seed=0)).shape[1]
+        if len(profile.observation_ranges) != columns:
+            found.append(
+                f"{len(profile.observation_ranges)} observation ranges for an observation of "
+                f"{columns} columns"
+            )
     if profile.picture is not None and not callable(profile.picture):
         found.append(f"picture {profile.picture!r} is not callable")
     return found
