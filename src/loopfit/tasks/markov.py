@@ -13,6 +13,10 @@ goes into the (plant) state, so learners, costs and datasets work on the result 
 * :func:`with_action_repeat` decides every ``k``-th cycle and holds the input in between;
 * :func:`with_observation_noise` adds Gaussian measurement noise.
 
+The robustness variants (a changed plant parameter, sensor noise scaled to each variable's
+range, an input delay) are in :mod:`loopfit.tasks.robustness`; the delay is a
+:class:`HistoryPlant` of the pending inputs built with :func:`extended_task`, as the history is.
+
 History states are laid out as ``[x_t | x_{t-1} | ... | x_{t-k} | u_{t-1} | ... | u_{t-j}]``;
 at the start of an episode the past states equal the start state and the past inputs are zero.
 """
@@ -27,21 +31,36 @@ from typing import Any
 import numpy as np
 
 from loopfit.plants.base import Plant, Variable
-from loopfit.tasks.base import Exogenous, Task
+from loopfit.tasks.base import Exogenous, Noise, Task
 from loopfit.tasks.costs import Cost
-from loopfit.tasks.noise import GaussianNoise
+from loopfit.tasks.noise import GaussianNoise, NoiseSum
+from loopfit.tasks.profile import TaskProfile
 from loopfit.tasks.regions import Box
 
 
 class HistoryPlant(Plant):
-    """A plant whose state also holds its last ``lags`` states and last ``input_lags`` inputs."""
+    """A plant whose state also holds its last ``lags`` states and last ``input_lags`` inputs.
 
-    def __init__(self, base: Plant, lags: int, input_lags: int) -> None:
+    ``start_input`` (m,) is what the past inputs hold at an episode's start (default 0).
+    """
+
+    def __init__(
+        self,
+        base: Plant,
+        lags: int,
+        input_lags: int,
+        start_input: np.ndarray | Sequence[float] | None = None,
+    ) -> None:
         if lags < 0 or input_lags < 0 or lags + input_lags == 0:
             raise ValueError(
                 f"need lags >= 0 and input_lags >= 0, not both 0; got {lags}, {input_lags}"
             )
         self.base, self.lags, self.input_lags = base, lags, input_lags
+        self.start_input = (
+            np.zeros(base.input_dim)
+            if start_input is None
+            else np.asarray(start_input, dtype=np.float64).reshape(base.input_dim)
+        )
         self.name = f"{base.name}+history"
         self.state_variables = (
             *base.state_variables,
@@ -73,9 +92,10 @@ class HistoryPlant(Plant):
         return np.concatenate([current, past_states, past_inputs], axis=1)
 
     def lift(self, x: np.ndarray) -> np.ndarray:
-        """History states for base states ``x`` at an episode's start (past = now, inputs 0)."""
-        zeros = np.zeros((len(x), self.base.input_dim * self.input_lags))
-        return np.concatenate([np.tile(x, (1, self.lags + 1)), zeros], axis=1)
+        """History states for base states ``x`` at an episode's start (past states = now, past
+        inputs = ``start_input``)."""
+        inputs = np.tile(self.start_input, (len(x), self.input_lags))
+        return np.concatenate([np.tile(x, (1, self.lags + 1)), inputs], axis=1)
 
     def linearize(
         self, x0: np.ndarray, u0: np.ndarray, eps: float = 1e-6
@@ -156,15 +176,23 @@ def shift_exogenous(exogenous: Exogenous | None, n: int) -> Exogenous | None:
     return shifted
 
 
-def with_history(task: Task, lags: int = 1, input_lags: int = 0, name: str | None = None) -> Task:
-    """``task`` observing its last ``lags`` states and ``input_lags`` inputs as well."""
-    plant = HistoryPlant(task.plant, lags, input_lags)
-    n, extra = task.plant.state_dim, plant.state_dim - task.plant.state_dim
-    base_observe = task.observation
+def extended_task(
+    task: Task,
+    plant: HistoryPlant,
+    *,
+    name: str,
+    description: str,
+    observe: Callable[[np.ndarray], np.ndarray],
+    profile: TaskProfile,
+) -> Task:
+    """``task`` on ``plant``, whose state is ``task``'s plant state with columns appended.
 
-    def observe(x: np.ndarray) -> np.ndarray:
-        parts = [base_observe(x[:, i * n : (i + 1) * n]) for i in range(lags + 1)]
-        return np.concatenate([*parts, x[:, n * (lags + 1) :]], axis=1)
+    The starts (boxes, sampler, fixed test starts) and hint states are the task's, lifted by
+    ``plant.lift``; the sets are the task's, unbounded in the new columns; the cost and the
+    exogenous updates act on the first n columns, the task's plant state. Shared by
+    :func:`with_history` and :func:`loopfit.tasks.robustness.with_input_delay`.
+    """
+    n, extra = task.plant.state_dim, plant.state_dim - task.plant.state_dim
 
     def starts(rng: np.random.Generator, count: int, test: bool) -> np.ndarray:
         base = task.test_starts if test else task.train_starts
@@ -178,8 +206,8 @@ def with_history(task: Task, lags: int = 1, input_lags: int = 0, name: str | Non
     hints = None if task.hint_states is None else plant.lift(np.asarray(task.hint_states))
     return dataclasses.replace(
         task,
-        name=name or f"{task.name}+history{lags}-{input_lags}",
-        description=f"{task.description} (observing {lags} past state(s), {input_lags} input(s))",
+        name=name,
+        description=description,
         plant=plant,
         train_starts=extend_box(task.train_starts, extra),
         test_starts=extend_box(task.test_starts, extra),
@@ -194,6 +222,26 @@ def with_history(task: Task, lags: int = 1, input_lags: int = 0, name: str | Non
         fixed_test_starts=(
             None if task.fixed_test_starts is None else plant.lift(task.fixed_test_starts)
         ),
+        profile=profile,
+    )
+
+
+def with_history(task: Task, lags: int = 1, input_lags: int = 0, name: str | None = None) -> Task:
+    """``task`` observing its last ``lags`` states and ``input_lags`` inputs as well."""
+    plant = HistoryPlant(task.plant, lags, input_lags)
+    n = task.plant.state_dim
+    base_observe = task.observation
+
+    def observe(x: np.ndarray) -> np.ndarray:
+        parts = [base_observe(x[:, i * n : (i + 1) * n]) for i in range(lags + 1)]
+        return np.concatenate([*parts, x[:, n * (lags + 1) :]], axis=1)
+
+    return extended_task(
+        task,
+        plant,
+        name=name or f"{task.name}+history{lags}-{input_lags}",
+        description=f"{task.description} (observing {lags} past state(s), {input_lags} input(s))",
+        observe=observe,
         profile=task.profile.without_designs(),  # designed for the plant state, not the history
     )
 
@@ -240,11 +288,18 @@ def with_action_repeat(task: Task, repeat: int, name: str | None = None) -> Task
 
 
 def with_observation_noise(
-    task: Task, std: float | tuple[float, ...], name: str | None = None
+    task: Task, std: float | tuple[float, ...], name: str | None = None, add: bool = False
 ) -> Task:
-    """``task`` with Gaussian measurement noise of ``std`` on each observed value."""
+    """``task`` with Gaussian measurement noise of ``std`` on each observed value.
+
+    The noise replaces the task's own observation noise, or with ``add`` adds to it (drawn
+    independently after it).
+    """
+    noise: Noise = GaussianNoise(std)
+    if add and task.observation_noise is not None:
+        noise = NoiseSum((task.observation_noise, noise))
     return dataclasses.replace(
         task,
         name=name or f"{task.name}+noise",
-        observation_noise=GaussianNoise(std),
+        observation_noise=noise,
     )

@@ -6,6 +6,7 @@ per column or as one number for all columns. Randomness comes only from the Gene
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,3 +44,21 @@ class GaussianNoise:
 
     def __call__(self, values: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         return values + rng.standard_normal(np.shape(values)) * np.asarray(self.std)
+
+
+@dataclass(frozen=True)
+class NoiseSum:
+    """Applies each of ``parts`` in turn: the sum of independent perturbations (a task's own
+    measurement noise plus the sensor noise of a robustness test)."""
+
+    parts: tuple[Callable[[np.ndarray, np.random.Generator], np.ndarray], ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "parts", tuple(self.parts))
+        if not self.parts or not all(callable(p) for p in self.parts):
+            raise ValueError(f"NoiseSum needs one or more noise callables, got {self.parts!r}")
+
+    def __call__(self, values: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        for part in self.parts:
+            values = part(values, rng)
+        return values
