@@ -70,6 +70,8 @@ def test_transformations_derive_their_profiles():
         assert derived.profile.designed == () and derived.profile.pid is None
         assert derived.profile.picture is regulator.profile.picture
         assert derived.profile.map_variables == ("theta", "theta_dot")
+        assert derived.profile.main_parameter == "mass_pole_kg"  # the base plant's parameters
+        assert derived.profile.observation_ranges is None  # not the observation's columns
     assert with_observation_noise(regulator, 0.01).profile is regulator.profile
 
 

@@ -7,6 +7,7 @@ import numpy as np
 from loopfit.plants.aircraft_pitch import AircraftPitch
 from loopfit.tasks.base import Task
 from loopfit.tasks.costs import MinimumTimeCost
+from loopfit.tasks.profile import TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
 
@@ -50,4 +51,12 @@ def aircraft_pitch() -> Task:
         n_test_starts=200,
         hint_states=np.array([[0.0, 0.0, THETA_SET_POINT_RAD]]),
         input_bounds=Box((-ELEVATOR_MAX_RAD,), (ELEVATOR_MAX_RAD,)),
+        profile=TaskProfile(
+            # the input matrix B: the elevator's effectiveness, the plant's gain (a linear
+            # model has no masses to vary; B is scaled as a whole)
+            main_parameter="B",
+            # alpha and theta over the working set; q +-0.005 (theta_dot within +-0.28 rad/s),
+            # above the largest q of random elevator settings from the starts (0.0032)
+            observation_ranges=(0.6, 0.01, 1.6),
+        ),
     )

@@ -7,6 +7,7 @@ import numpy as np
 from loopfit.plants.bus_suspension import BusSuspension
 from loopfit.tasks.base import Task
 from loopfit.tasks.costs import MinimumTimeCost
+from loopfit.tasks.profile import TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
 
@@ -50,4 +51,12 @@ def bus_suspension() -> Task:
         n_test_starts=100,
         hint_states=np.zeros((1, 5)),
         input_bounds=Box((-FORCE_MAX_N,), (FORCE_MAX_N,)),
+        profile=TaskProfile(
+            # the quarter bus's body mass M1: the load the suspension carries (passengers)
+            main_parameter="body_mass_kg",
+            # y1 over the working set (+-0.25 m), w over the road steps (+-0.1 m); x1 +-0.3 m,
+            # x2 +-1 m/s, x4 +-3 m/s: the largest of random forces from the starts (0.24 m,
+            # 0.93 m/s, 2.0 m/s) rounded up
+            observation_ranges=(0.6, 2.0, 0.5, 6.0, 2 * ROAD_STEP_M),
+        ),
     )

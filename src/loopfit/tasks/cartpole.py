@@ -128,8 +128,16 @@ PROFILE = TaskProfile(
     lqr=LQRWeights(np.diag([10.0, 1.0, 10.0, 1.0]), np.array([[0.1]])),
     map_variables=("theta", "theta_dot"),
     picture=draw_cartpole,
+    # the pole is the load the controller balances (the cart is the actuator's own mass)
+    main_parameter="mass_pole_kg",
 )
-"""Designed controllers and value map of every cart-pole task that observes the state."""
+"""Designed controllers, value map and main parameter of every cart-pole task that observes
+the state."""
+
+REGULATOR_RANGES = (4.8, 8.0, 2 * 0.7, 10.0)
+"""Ranges of (x, x_dot, theta, theta_dot) of ``cartpole-regulator``: the working set's widths
+for x and theta; +-4 m/s and +-5 rad/s for the velocities, the largest speeds of random
+actions from the training starts (3.2 m/s, 4.2 rad/s inside the working set) rounded up."""
 
 REGULATOR_PID = PIDPreset(
     # PID-style state feedback: one PID on the cart position and one on the pole angle, summed
@@ -177,7 +185,9 @@ def cartpole_regulator() -> Task:
         test_cycles=3000,
         cost=MinimumTimeCost(0.01),
         gamma=0.98,
-        profile=dataclasses.replace(PROFILE, pid=REGULATOR_PID),
+        profile=dataclasses.replace(
+            PROFILE, pid=REGULATOR_PID, observation_ranges=REGULATOR_RANGES
+        ),
     )
 
 

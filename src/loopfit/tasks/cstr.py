@@ -25,6 +25,12 @@ PROFILE = TaskProfile(
     lqr=LQRWeights(
         np.diag([0.0, 1.0, 1.0]), np.array([[10.0]]), at_hint_state=True, linearisation="step"
     ),
+    # the heat-transfer coefficient beta is the gain through which the heating/cooling h acts
+    # on the temperature (x2_dot = ... - beta (x2 - h))
+    main_parameter="heat_transfer",
+    # x1 = c_A / c_Af in [0, 1]; x2 from the feed temperature 0 to the runaway limit 8; h within
+    # the heating limit +-2
+    observation_ranges=(1.0, 8.0, 4.0),
 )
 """Designed controllers of the CSTR task."""
 

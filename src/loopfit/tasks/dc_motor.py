@@ -30,8 +30,18 @@ NOISE_STD = (0.05, 0.0, 0.005, 0.005)
 SET_POINT_PERIOD = 100
 """Tracking task: a new set-point every 100 cycles (3.3 s)."""
 
-PROFILE = TaskProfile(map_variables=("E", "w"))
-"""Value map of the DC motor tasks: the speed error over the speed."""
+PROFILE = TaskProfile(
+    map_variables=("E", "w"),
+    # the rotor and load inertia J: the mass of the rotating system (the motor constant is
+    # fixed by the motor; the inertia changes with what it drives)
+    main_parameter="inertia_kg_m2",
+    # the operating range of (I, U, E, w): speeds and set-points in +-1 rad/s (so E = w_d - w
+    # spans +-2 rad/s) and the +-12 A that hold 1 rad/s against the largest load; U is the
+    # controller's own held voltage, not a measurement (range 0: no sensor noise)
+    observation_ranges=(24.0, 0.0, 4 * SPEED_RANGE_RAD_S, 2 * SPEED_RANGE_RAD_S),
+)
+"""Value map of the DC motor tasks (the speed error over the speed), main parameter and
+observation ranges."""
 
 SPEED_PI = PIDPreset(
     # A PI on the speed error (Riedmiller et al. 2009 compare against one): the observation is

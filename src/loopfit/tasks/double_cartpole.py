@@ -58,8 +58,17 @@ PROFILE = TaskProfile(
     lqr=LQRWeights(np.diag([100.0, 10.0, 100.0, 1.0, 100.0, 1.0]), np.array([[1.0]])),
     map_variables=("theta1", "theta1_dot"),
     picture=draw_double_cartpole,
+    # the upper pole: the heaviest pole, and the mass that moves the fastest unstable pole of
+    # the upright most (10.2 rad/s, by +-5 % under +-30 %; the lower pole's by 3 %, the cart's
+    # by 1 %)
+    main_parameter="mass_pole2_kg",
+    # the working set's widths for x and the angles; the velocities +-0.8 m/s and +-3 rad/s,
+    # the largest of random actions from the starts inside the working set (0.76 m/s,
+    # 2.6 and 2.2 rad/s) rounded up
+    observation_ranges=(2 * TRACK_HALF_M, 1.6, 2 * ANGLE_MAX_RAD, 6.0, 2 * ANGLE_MAX_RAD, 6.0),
 )
-"""Designed controller and value map of the double cart-pole tasks."""
+"""Designed controller, value map, main parameter and observation ranges of the double
+cart-pole tasks (one working set for all)."""
 
 
 def _box(**bounds: tuple[float, float] | float) -> Box:

@@ -16,8 +16,17 @@ _NAMES = ("d", "d_dot", "I", "e")
 VOLTAGE_MAX_V = 24.0
 GOAL_TOLERANCE_M = 0.0005
 
-PROFILE = TaskProfile(designed=("maglev-scheduled-lqr",), map_variables=("e", "d_dot"))
-"""The set-point-scheduled LQR (its set-point moves the operating point) and the value map."""
+PROFILE = TaskProfile(
+    designed=("maglev-scheduled-lqr",),
+    map_variables=("e", "d_dot"),
+    # the levitated ball's mass: the load the magnet holds against gravity
+    main_parameter="ball_mass_kg",
+    # d over the working set (1 to 14 mm); d_dot +-0.5 m/s, the free-fall speed across that
+    # gap; I from 0 to the 2.2 A that 24 V drives through 11 Ohm; e = d_d - d moves with d
+    observation_ranges=(0.013, 1.0, 2.2, 0.013),
+)
+"""The set-point-scheduled LQR (its set-point moves the operating point), the value map, the
+main parameter and the observation ranges."""
 
 
 def _box(**bounds: tuple[float, float] | float) -> Box:

@@ -54,5 +54,12 @@ def mobile_robot_positioning() -> Task:
         n_test_starts=200,
         observe=_observe,
         hint_states=np.array([[0.0, 0.0, 0.0]]),
-        profile=TaskProfile(map_variables=("e", "v")),
+        profile=TaskProfile(
+            map_variables=("e", "v"),
+            # the speed loop's time constant, the plant's only parameter (the robot's mass over
+            # its drive's gain)
+            main_parameter="speed_time_constant_s",
+            # e over the targets (within +-2 m of the start), v over the commanded speeds +-1 m/s
+            observation_ranges=(4.0, 2.0),
+        ),
     )

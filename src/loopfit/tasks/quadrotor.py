@@ -268,7 +268,16 @@ def quadrotor_altitude() -> Task:
         hint_states=tests[1:2].copy(),
         input_bounds=Box((0.0,), (PWM_MAX,)),
         fixed_test_starts=tests,
-        profile=TaskProfile(pid=ALTITUDE_PID, picture=draw_quadrotor),
+        profile=TaskProfile(
+            pid=ALTITUDE_PID,
+            picture=draw_quadrotor,
+            # the airframe's mass, the payload the thrust lifts (hover moves from pwm 121 to 149
+            # at +30 %, to 89 at -30 %)
+            main_parameter="mass_kg",
+            # z_err over the working set (+-2 m), z_dot over the training starts (+-2 m/s),
+            # z_ddot from -g (no thrust) to the 16 m/s^2 of full pwm
+            observation_ranges=(4.0, 4.0, 26.0),
+        ),
     )
 
 

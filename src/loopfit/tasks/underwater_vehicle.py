@@ -7,6 +7,7 @@ import numpy as np
 from loopfit.plants.underwater_vehicle import UnderwaterVehicle
 from loopfit.tasks.base import Task
 from loopfit.tasks.costs import MinimumTimeCost
+from loopfit.tasks.profile import TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
 
@@ -42,4 +43,9 @@ def underwater_vehicle() -> Task:
         n_test_starts=200,
         hint_states=np.array([[SET_POINT_M_S]]),
         input_bounds=Box((-THRUST_MAX_N,), (THRUST_MAX_N,)),
+        profile=TaskProfile(
+            # the vehicle's effective mass (its base; the model adds 1.5 sin(abs(v)) kg)
+            main_parameter="mass_base_kg",
+            observation_ranges=(10.0,),  # v over the starts, ReLe's velocityRange [-5, 5] m/s
+        ),
     )
