@@ -10,7 +10,8 @@ controller observes, so one controller runs unchanged on the nominal task and on
 * :func:`with_sensor_noise` adds Gaussian noise of a fraction of each observed variable's range
   (:func:`observation_ranges`) to what the controller sees, on top of the task's own;
 * :func:`with_input_delay` makes the plant apply the input chosen ``cycles`` cycles earlier;
-* :func:`robustness_variants` gives the standard set of the three, labelled, for a quality table.
+* :func:`robustness_variants` gives the standard four (parameter +-30 %, noise 1 %, a delay of
+  one cycle), labelled, for a quality table.
 
 Designed controllers
 --------------------
@@ -47,6 +48,7 @@ from loopfit.tasks.markov import HistoryPlant, extended_task, with_observation_n
 
 __all__ = [
     "DelayPlant",
+    "neutral_input",
     "observation_ranges",
     "robustness_variants",
     "with_input_delay",
