@@ -162,6 +162,13 @@ PROTOCOLS: tuple[Protocol, ...] = (
         quick=False,
     ),
     Protocol(
+        "physical-limit",
+        "Riedmiller 2005, Neural fitted Q iteration (ECML), Table 3's task; Pontryagin 1962",
+        "per test start, the fewest cycles outside the goal any bounded input can reach",
+        trials_option=None,
+        workers=False,
+    ),
+    Protocol(
         "speed",
         "loopfit's own speed figures",
         "NFQ iteration (300 Rprop epochs) and batched policy evaluation timings",
