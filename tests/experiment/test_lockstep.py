@@ -6,11 +6,14 @@ import json
 import numpy as np
 import pytest
 
+from loopfit.control import RandomController
 from loopfit.experiment import LearnConfig, learn, learn_many
-from loopfit.experiment.lockstep import fit_together
-from loopfit.learn import NFQConfig, RpropConfig
+from loopfit.experiment.lockstep import fit_together, iterate_together
+from loopfit.learn import NFQ, NFQConfig, RpropConfig
 from loopfit.learn.fitting import FitResult
 from loopfit.learn.network import MLP, MLPSpec
+from loopfit.loop import run_episodes
+from loopfit.tasks import make_task
 
 SMALL = NFQConfig(rprop=RpropConfig(epochs=10))
 
@@ -86,3 +89,46 @@ def test_fit_together_uses_fit_many_with_the_compiled_kernel():
     assert [r.final_mse for r in fit_together(batched, nets, inputs, targets)] == [4.0, 5.0]
     assert batched.calls == 1
     assert [r.final_mse for r in fit_together(_OneByOne(), nets, inputs, targets)] == [4.0, 5.0]
+
+
+def _random_data(task, seed: int, episodes: int):
+    rng = np.random.default_rng(seed)
+    starts = task.sample_train_starts(rng, episodes)
+    controller = RandomController(task.actions, rng)
+    return run_episodes(task, controller, starts, task.train_cycles, rng=rng).transitions
+
+
+def _state(learner: NFQ) -> list:
+    return [
+        (name, net.theta.numpy().tobytes(), net.input_mean.numpy().tobytes())
+        for name, net in learner.networks().items()
+    ]
+
+
+@pytest.mark.parametrize("kernel", ["torch", "compiled"])
+def test_learners_iterated_together_end_as_each_iterated_alone(kernel):
+    """Three NFQ learners on data of three sizes (one re-initialising with two restarts, so
+    its job fits several networks) after two iterations together: each one's networks are
+    bit-equal to a twin's iterated alone, and so are the returned MSEs."""
+    task = make_task("pole-balance")
+    rprop = RpropConfig(epochs=10, kernel=kernel)
+    configs = [
+        NFQConfig(rprop=rprop),
+        NFQConfig(rprop=rprop, reinitialise=True, restarts=2),
+        NFQConfig(rprop=rprop),
+    ]
+    datasets = [_random_data(task, seed, n) for seed, n in ((0, 4), (1, 9), (2, 15))]
+    assert len({len(d) for d in datasets}) == 3
+
+    def learners():
+        return [NFQ(task, c, seed=seed) for seed, c in enumerate(configs)]
+
+    together, alone = learners(), learners()
+    for _ in range(2):
+        mse = iterate_together(together, datasets)
+        assert mse == [a.iterate(d, 1) for a, d in zip(alone, datasets, strict=True)]
+    for a, b in zip(together, alone, strict=True):
+        assert a.iterations == b.iterations == 2
+        assert _state(a) == _state(b)
+    with pytest.raises(ValueError, match="one dataset per learner"):
+        iterate_together(together, datasets[:2])

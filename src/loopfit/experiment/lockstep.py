@@ -14,6 +14,7 @@ The three places where the K trials' computation can be batched:
 2. fitting goes through :func:`fit_together`: NFQ's iterations are split into
    :meth:`~loopfit.learn.nfq.NFQ.patterns` and :meth:`~loopfit.learn.nfq.NFQ.fitted`, so that
    the networks of all NFQ trials are fitted in one call (other learners iterate one by one);
+   :func:`iterate_together` does the same for K learners iterating offline on fixed data;
 3. evaluation goes through :func:`evaluate_together`, one call for all trials due a test.
 """
 
@@ -27,9 +28,11 @@ from typing import Any
 import numpy as np
 
 from loopfit.control.base import Controller
+from loopfit.data.transitions import Transitions
 from loopfit.experiment.config import LearnConfig
 from loopfit.experiment.run import EpisodeReport, Trial
 from loopfit.experiment.rundir import LearnSummary
+from loopfit.learn.base import BatchLearner
 from loopfit.learn.fitting import FitResult, RpropFitter
 from loopfit.learn.network import MLP
 from loopfit.learn.nfq import NFQ, FitJob
@@ -90,7 +93,7 @@ def _per_trial(value: bool | Sequence[bool], n: int, name: str) -> list[bool]:
 # -- fitting ------------------------------------------------------------------------------
 def fit_round(trials: Sequence[Trial]) -> None:
     """The round's learning of every trial: the NFQ trials' iterations with their networks
-    fitted together (:func:`fit_together`), the others' by their own ``iterate``."""
+    fitted together (:func:`iterate_together`), the others' by their own ``iterate``."""
     together = [t for t in trials if _splits_iterations(t.learner)]
     for trial in trials:
         if trial not in together:
@@ -100,13 +103,45 @@ def fit_round(trials: Sequence[Trial]) -> None:
     for i in range(iterations):
         now = [t for t in together if i < t.config.iterations_per_episode]
         learners: list[NFQ] = [t.learner for t in now]  # type: ignore[misc]
-        jobs = [learner.patterns(t.data) for learner, t in zip(learners, now, strict=True)]
-        for trial, learner, job, results in zip(
-            now, learners, jobs, fit_jobs(learners, jobs), strict=True
-        ):
-            mse[id(trial)] = learner.fitted(job, results)
+        for trial, m in zip(now, _iterate_split(learners, [t.data for t in now]), strict=True):
+            mse[id(trial)] = m
     for trial in together:
         trial.fitted(mse[id(trial)])
+
+
+def iterate_together(
+    learners: Sequence[BatchLearner], datasets: Sequence[Transitions]
+) -> list[float]:
+    """One iteration of every learner on its data (``learners[k]`` on ``datasets[k]``);
+    returns each one's fit MSE. Each ends exactly as its own ``iterate(data, 1)`` leaves it:
+    the NFQ learners (:func:`_splits_iterations`) with their networks fitted together
+    (:func:`fit_jobs`), any other by its own ``iterate``."""
+    if len(learners) != len(datasets):
+        raise ValueError(
+            f"iterate_together needs one dataset per learner, got {len(learners)} learners "
+            f"and {len(datasets)} datasets"
+        )
+    mse = [float("nan")] * len(learners)
+    split: list[int] = []
+    for k, (learner, data) in enumerate(zip(learners, datasets, strict=True)):
+        if _splits_iterations(learner):
+            split.append(k)
+        else:
+            mse[k] = learner.iterate(data, 1)
+    nfqs: list[NFQ] = [learners[k] for k in split]  # type: ignore[misc]
+    for k, m in zip(split, _iterate_split(nfqs, [datasets[k] for k in split]), strict=True):
+        mse[k] = m
+    return mse
+
+
+def _iterate_split(learners: Sequence[NFQ], datasets: Sequence[Transitions]) -> list[float]:
+    """One NFQ iteration of every learner on its data, as :meth:`NFQ.patterns`, the fits of
+    all the jobs (:func:`fit_jobs`), then :meth:`NFQ.fitted`; returns each one's MSE."""
+    jobs = [learner.patterns(data) for learner, data in zip(learners, datasets, strict=True)]
+    return [
+        learner.fitted(job, results)
+        for learner, job, results in zip(learners, jobs, fit_jobs(learners, jobs), strict=True)
+    ]
 
 
 def _splits_iterations(learner: object) -> bool:
