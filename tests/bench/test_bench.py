@@ -2,6 +2,8 @@
 
 import importlib
 
+import pytest
+
 
 def _load(name="nfq_cartpole_regulator"):
     return importlib.import_module(f"loopfit.bench.scripts.{name}")
@@ -279,11 +281,115 @@ def test_sb3_continuous_peers_keep_the_episode_budget_and_their_best_policy(tmp_
         sb3_continuous("ppo2")
 
 
+@pytest.fixture
+def one_torch_thread():
+    """One torch thread, as a benchmark's worker runs: small networks lose much to more on a
+    busy machine."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def _table1_trial(repetition: int, episodes: int, *args, **kwargs) -> dict:
+    """One Table 1 trial's record: a lockstep batch of one."""
+    table1 = _load("nfq_pole_balancing")
+    return table1.run_trials([(repetition, episodes)], *args, **kwargs)["trials"][0]
+
+
+def _without_wall_time(record: dict) -> dict:
+    """A trial record without its wall times (its own and its FQE's)."""
+    out = {k: v for k, v in record.items() if k != "wall_s"}
+    if "fqe" in out:
+        out["fqe"] = {k: v for k, v in out["fqe"].items() if k != "wall_s"}
+    return out
+
+
+def test_table_1_trials_in_one_lockstep_batch_record_what_they_record_alone(one_torch_thread):
+    """Three trials of two repetitions and two budgets iterated and tested together, then
+    each in a batch of its own: the same records, key for key, but for the wall times."""
+    table1 = _load("nfq_pole_balancing")
+    trials = [(0, 5), (1, 5), (0, 10)]
+    settings = (3, 20, (2,), True, 1)  # iterations, epochs, checkpoints, every iteration, FQE
+    together = table1.run_trials(trials, *settings)["trials"]
+    alone = [table1.run_trials([trial], *settings)["trials"][0] for trial in trials]
+    assert [list(r) for r in together] == [list(r) for r in alone]
+    assert [_without_wall_time(r) for r in together] == [_without_wall_time(r) for r in alone]
+    assert [(r["repetition"], r["episodes"]) for r in together] == trials
+    assert sorted(together[0]["success_at_iteration"])[-1] == 3 and "fqe" in together[0]
+    assert all(r["wall_s"] >= r["fqe"]["wall_s"] for r in together)
+
+
+def test_dc_motor_trials_in_one_lockstep_batch_record_what_they_record_alone(one_torch_thread):
+    dc = _load("nfq_dcmotor_offline")
+    trials = [(0, 1), (1, 1), (0, 2)]
+    settings = ((1, 2), (3,), 4, "tanh2", 1)  # iterations, hidden, starts, cost, hindsight
+    together = dc.run_trials(trials, *settings)["trials"]
+    alone = [dc.run_trials([trial], *settings)["trials"][0] for trial in trials]
+    assert [list(r) for r in together] == [list(r) for r in alone]
+    assert [_without_wall_time(r) for r in together] == [_without_wall_time(r) for r in alone]
+    assert [(r["seed"], r["episodes"]) for r in together] == trials
+    assert sorted(together[2]["iterations"]) == ["1", "2"]
+    assert together[2]["patterns"] == 2 * together[0]["patterns"]
+
+
+def _double_but_not_three(batch: list[int]) -> dict:
+    if 3 in batch:
+        raise ValueError("three")
+    return {"trials": [{"value": 2 * k} for k in batch]}
+
+
+def test_lockstep_batches_hand_on_every_trial_and_a_failing_batch_reruns_one_by_one():
+    from loopfit.bench.offline import run_batches
+
+    seen: list[dict] = []
+    run_batches(_double_but_not_three, [1, 2, 3, 4, 5], 2, (), 1, on_trial=seen.append)
+    by_key = {r["key"]: r for r in seen}
+    assert sorted(by_key) == [1, 2, 3, 4, 5] and len(seen) == 5
+    assert by_key[4] == {"key": 4, "value": 8} and by_key[5]["value"] == 10
+    assert "ValueError: three" in by_key[3]["error"] and "traceback" in by_key[3]
+
+
+def test_table_1_resumes_trial_by_trial_in_lockstep_batches(tmp_path, monkeypatch):
+    """A finished trial is kept as it was; the missing ones run, two to a batch."""
+    import json
+    import sys
+
+    table1 = _load("nfq_pole_balancing")
+    monkeypatch.chdir(tmp_path)
+    base = ["nfq_pole_balancing", "--budgets", "50", "--iterations", "1", "--epochs", "5"]
+    base += ["--workers", "1", "--out", str(tmp_path / "out")]
+    results = tmp_path / "out" / "results.json"
+    monkeypatch.setattr(sys, "argv", [*base, "--repetitions", "1"])
+    table1.main()
+    [first] = json.loads(results.read_text())["per_trial"]
+    monkeypatch.setattr(sys, "argv", [*base, "--repetitions", "3", "--batch", "2"])
+    table1.main()
+    trials = json.loads(results.read_text())["per_trial"]
+    assert trials[0] == first and first["key"] == [0, 50]
+    assert [t["key"] for t in trials] == [[0, 50], [1, 50], [2, 50]]
+    assert trials[1]["wall_s"] == trials[2]["wall_s"], "one batch's time, shared"
+
+
+def test_the_offline_protocols_refuse_a_batch_below_one(tmp_path, monkeypatch, capsys):
+    import sys
+
+    for name in ("nfq_pole_balancing", "nfq_dcmotor_offline"):
+        argv = [name, "--batch", "0", "--out", str(tmp_path / name)]
+        monkeypatch.setattr(sys, "argv", argv)
+        with pytest.raises(SystemExit) as stopped:
+            _load(name).main()
+        assert stopped.value.code == 2
+        assert "--batch must be a number of trials >= 1, got 0" in capsys.readouterr().err
+
+
 def test_table_1_trial_tests_every_iteration_until_a_policy_succeeds():
     """--test-every-iteration: each iteration's policy is tested until one balances the whole
     test set; afterwards only the checkpoints and the last iteration are."""
     table1 = _load("nfq_pole_balancing")
-    record = table1.run_trial(0, 50, 4, 20, (), test_every_iteration=True)
+    record = _table1_trial(0, 50, 4, 20, (), test_every_iteration=True)
     tested = sorted(record["success_at_iteration"])
     first = record["first_success_iteration"]
     if first is None:
@@ -291,7 +397,7 @@ def test_table_1_trial_tests_every_iteration_until_a_policy_succeeds():
     else:
         assert tested == sorted({*range(1, first + 1), 4}) and record["any_success"]
         assert record["success_at_iteration"][first]
-    plain = table1.run_trial(0, 50, 4, 20, (2,))
+    plain = _table1_trial(0, 50, 4, 20, (2,))
     assert sorted(plain["success_at_iteration"]) == [2, 4]
     assert plain["first_success_iteration"] is None
     rows = table1.summarise([record], (50,), 1)
@@ -300,7 +406,7 @@ def test_table_1_trial_tests_every_iteration_until_a_policy_succeeds():
 
 def test_table_1_fqe_ranks_the_checkpoints_and_counts_the_chosen_ones_success():
     table1 = _load("nfq_pole_balancing")
-    record = table1.run_trial(0, 50, 4, 20, (2,), fqe_iterations=2)
+    record = _table1_trial(0, 50, 4, 20, (2,), fqe_iterations=2)
     fqe = record["fqe"]
     assert sorted(fqe["estimates"]) == ["2", "4"], "the checkpoints and the last iteration"
     assert fqe["estimates"][str(fqe["chosen"])] == min(fqe["estimates"].values())
@@ -314,12 +420,12 @@ def test_table_1_fqe_ranks_the_checkpoints_and_counts_the_chosen_ones_success():
     assert f"| loopfit, FQE's choice of the checkpoints | {2 * fqe['success']}/2 " in (
         table1.table(results)
     )
-    assert "fqe" not in table1.run_trial(0, 50, 2, 20, ())
+    assert "fqe" not in _table1_trial(0, 50, 2, 20, ())
 
 
 def test_table_1_with_nfqca_tests_and_ranks_its_actor_policies():
     table1 = _load("nfq_pole_balancing")
-    record = table1.run_trial(
+    record = _table1_trial(
         0,
         50,
         2,

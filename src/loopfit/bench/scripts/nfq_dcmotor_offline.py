@@ -26,6 +26,12 @@ at rest, set-points in [-1, 1] rad/s, loads in [-0.02, 0.02] N m, 300 cycles) an
 the mean absolute speed error over all cycles (rad/s), over the last 50 cycles of every set-point
 (steady state), and the mean number of cycles outside the 0.02 rad/s tolerance (the task's cost /
 0.01).
+
+The trials run in lockstep batches of ``--batch`` (default: the trials to run shared evenly over
+``--workers``), one batch per worker (:mod:`loopfit.bench.offline`): their NFQ iterations are
+fitted together, each trial recording what it records alone but its ``wall_s`` (its share of the
+batch's time, plus its own FQE time). Results go to ``<out>/results.json`` after every batch;
+finished trials are not run again.
 """
 
 from __future__ import annotations
@@ -33,19 +39,24 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from loopfit.bench.executors import random_episodes, read_json, run_parallel, write_json
+from loopfit.bench.executors import random_episodes, read_json, write_json
+from loopfit.bench.offline import add_batch_option, batch_size, iterate_in_lockstep, run_batches
 from loopfit.bench.store import default_out, publish
+from loopfit.control.base import Controller
 from loopfit.control.presets import pid_preset
 from loopfit.data.relabel import hindsight_set_points, relabel
+from loopfit.data.transitions import Transitions
 from loopfit.experiment.rundir import environment_info
 from loopfit.learn import NFQ, NFQConfig
 from loopfit.learn.fqe import rank_policies
 from loopfit.loop import run_episodes
 from loopfit.tasks import make_task
+from loopfit.tasks.base import Task
 from loopfit.tasks.costs import Tanh2Cost
 
 BUDGETS = (50, 25)
@@ -87,9 +98,22 @@ def tracking_figures(task_name: str, controller, n_starts: int) -> dict:
     }
 
 
-def run_trial(
-    seed: int,
-    episodes: int,
+@dataclass
+class _Trial:
+    """One seed and budget of a lockstep batch: its task, data, learner and tests so far."""
+
+    seed: int
+    episodes: int
+    task: Task
+    data: Transitions
+    interaction_s: float
+    learner: NFQ
+    tested: dict[str, dict] = field(default_factory=dict)
+    policies: dict[str, Controller] = field(default_factory=dict)
+
+
+def run_trials(
+    trials: list[tuple[int, int]],
     iterations: tuple[int, ...],
     hidden: tuple,
     n_starts: int,
@@ -98,18 +122,40 @@ def run_trial(
     tanh2_mu: float = TANH2_COST.mu,
     fqe_iterations: int = 0,
 ) -> dict:
-    """NFQ offline on ``episodes`` random episodes, tested after each of ``iterations``.
+    """The trials ``(seed, episodes)`` of one lockstep batch: per trial, NFQ offline on its
+    ``episodes`` random episodes, the learners iterating together, each policy tested after
+    each of ``iterations`` (:func:`tracking_figures`, trial by trial).
 
     ``cost`` ``"tanh2"`` relabels the data with :data:`TANH2_COST` (tolerance parameter
     ``tanh2_mu`` [rad/s]) before learning;
     ``hindsight`` > 0 adds that many hindsight set-point copies of every episode
     (:func:`loopfit.data.relabel.hindsight_set_points`, strategy "random"): more patterns from
     the same interaction, which the reported interaction time does not count twice.
-    ``fqe_iterations`` > 0 ranks the tested policies by Fitted Q Evaluation on the same data
-    (:func:`loopfit.learn.fqe.rank_policies`) and records the estimates and the choice.
+    ``fqe_iterations`` > 0 ranks each trial's tested policies by Fitted Q Evaluation on its
+    data (:func:`loopfit.learn.fqe.rank_policies`) and records the estimates and the choice.
+    Returns ``{"trials": [record, ...]}``, each record the one the trial gets alone, but for
+    ``wall_s``: the batch's lockstep time shared evenly over its trials, plus the trial's own
+    FQE time.
     """
-
     started = time.perf_counter()
+    batch = [_start_trial(s, b, hidden, cost, hindsight, tanh2_mu) for s, b in trials]
+
+    def test(iteration: int) -> None:
+        if iteration in iterations:
+            for trial in batch:
+                _test(trial, iteration, n_starts)
+
+    learners, datasets = [t.learner for t in batch], [t.data for t in batch]
+    iterate_in_lockstep(learners, datasets, max(iterations), test)
+    shared_s = (time.perf_counter() - started) / len(batch)
+    return {"trials": [_record(t, n_starts, fqe_iterations, shared_s) for t in batch]}
+
+
+def _start_trial(
+    seed: int, episodes: int, hidden: tuple, cost: str, hindsight: int, tanh2_mu: float
+) -> _Trial:
+    """The trial's random episodes (relabelled with ``cost``, with ``hindsight`` copies),
+    its task (gamma :data:`GAMMA`) and its fresh NFQ (seeded by ``seed``)."""
     task = make_task("dcmotor-speed")
     data = random_episodes(task, seed, episodes, of=max(BUDGETS))
     interaction_s = len(data) * task.plant.dt_s
@@ -130,32 +176,46 @@ def run_trial(
             rng=np.random.default_rng(seed),
         )
     nfq = NFQ(task, NFQConfig(hidden=tuple(hidden), **NFQ_OPTIONS), seed=seed)
-    tested, policies = {}, {}
-    for k in range(1, max(iterations) + 1):
-        nfq.iterate(data, 1)
-        if k in iterations:
-            controller = policies[str(k)] = nfq.controller()
-            tested[str(k)] = {
-                "regulation": tracking_figures("dcmotor-speed", controller, n_starts),
-                "tracking": tracking_figures("dcmotor-speed-tracking", controller, n_starts),
-            }
+    return _Trial(seed, episodes, task, data, interaction_s, nfq)
+
+
+def _test(trial: _Trial, iteration: int, n_starts: int) -> None:
+    """The trial's policy after ``iteration`` on both test sets (kept for FQE)."""
+    controller = trial.policies[str(iteration)] = trial.learner.controller()
+    trial.tested[str(iteration)] = {
+        "regulation": tracking_figures("dcmotor-speed", controller, n_starts),
+        "tracking": tracking_figures("dcmotor-speed-tracking", controller, n_starts),
+    }
+
+
+def _record(trial: _Trial, n_starts: int, fqe_iterations: int, shared_s: float) -> dict:
+    """The trial's record (its FQE ranking first, with ``fqe_iterations`` > 0); ``wall_s``
+    is ``shared_s``, its share of the batch, plus its FQE time."""
     record = {
-        "seed": seed,
-        "episodes": episodes,
-        "interaction_s": interaction_s,
-        "patterns": len(data),
-        "iterations": tested,
+        "seed": trial.seed,
+        "episodes": trial.episodes,
+        "interaction_s": trial.interaction_s,
+        "patterns": len(trial.data),
+        "iterations": trial.tested,
     }
     if fqe_iterations:
-        fqe_started = time.perf_counter()
-        starts = task.test_start_states(n_starts)
-        ranking = rank_policies(task, data, policies, fqe_iterations, seed=seed, states=starts)
-        record["fqe"] = {
-            "estimates": dict(ranking),
-            "chosen": ranking[0][0],
-            "wall_s": time.perf_counter() - fqe_started,
-        }
-    return {**record, "wall_s": time.perf_counter() - started}
+        record["fqe"] = _fqe(trial, n_starts, fqe_iterations)
+    return {**record, "wall_s": shared_s + record.get("fqe", {}).get("wall_s", 0.0)}
+
+
+def _fqe(trial: _Trial, n_starts: int, fqe_iterations: int) -> dict:
+    """The trial's tested policies ranked by Fitted Q Evaluation from ``n_starts`` test
+    starts: the estimates and the cheapest one."""
+    started = time.perf_counter()
+    starts = trial.task.test_start_states(n_starts)
+    ranking = rank_policies(
+        trial.task, trial.data, trial.policies, fqe_iterations, seed=trial.seed, states=starts
+    )
+    return {
+        "estimates": dict(ranking),
+        "chosen": ranking[0][0],
+        "wall_s": time.perf_counter() - started,
+    }
 
 
 def pi_rows(n_starts: int) -> dict:
@@ -255,6 +315,7 @@ def main() -> None:
     parser.add_argument("--hidden", default="20,20")
     parser.add_argument("--test-starts", type=int, default=200)
     parser.add_argument("--workers", type=int, default=2)
+    add_batch_option(parser)
     parser.add_argument("--out", type=Path, default=default_out("nfq-dcmotor-offline"))
     parser.add_argument(
         "--cost",
@@ -290,6 +351,8 @@ def main() -> None:
         args.out = args.out.with_name(args.out.name + "-quick")
     if args.fqe < 0:
         parser.error(f"--fqe must be an iteration count >= 0, got {args.fqe}")
+    if args.workers < 1:
+        parser.error(f"--workers must be >= 1, got {args.workers}")
     if not (np.isfinite(args.tanh2_mu) and args.tanh2_mu > 0):
         parser.error(f"--tanh2-mu must be a positive error in rad/s, got {args.tanh2_mu!r}")
     hidden = tuple(int(h) for h in args.hidden.split(","))
@@ -312,25 +375,17 @@ def main() -> None:
     stored = read_json(path, {})
     records = stored.get("per_trial", []) if stored.get("settings") == settings else []
     done = {(r["seed"], r["episodes"]) for r in records}
-    jobs = [
-        (
-            (s, b),
-            (
-                s,
-                b,
-                iterations,
-                hidden,
-                args.test_starts,
-                args.cost,
-                args.hindsight,
-                args.tanh2_mu,
-                args.fqe,
-            ),
-        )
-        for s in range(args.trials)
-        for b in budgets
-        if (s, b) not in done
-    ]
+    todo = [(s, b) for s in range(args.trials) for b in budgets if (s, b) not in done]
+    size = batch_size(parser, args.batch, len(todo), args.workers)
+    trial_args = (
+        iterations,
+        hidden,
+        args.test_starts,
+        args.cost,
+        args.hindsight,
+        args.tanh2_mu,
+        args.fqe,
+    )
     started = time.perf_counter()
     pi = pi_rows(args.test_starts)
 
@@ -354,7 +409,7 @@ def main() -> None:
         write_json(path, results)
         return results
 
-    run_parallel(run_trial, jobs, args.workers, on_result=save)
+    run_batches(run_trials, todo, size, trial_args, args.workers, on_trial=save)
     results = save()
     publish(args.out)
     print(table(results))

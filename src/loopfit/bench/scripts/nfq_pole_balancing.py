@@ -19,8 +19,14 @@ iterations 10 and 15, and the last) succeeded ("any checkpoint", the reading of 
 iterative tables, which test every policy). With ``--test-every-iteration`` the policy after
 every iteration is tested until one succeeds ("any iteration"; its iteration is recorded as
 ``first_success_iteration``), so the figure no longer depends on which iterations are
-checkpoints. Results go to ``<out>/results.json`` after every trial; finished trials are not
-run again.
+checkpoints.
+
+The trials run in lockstep batches of ``--batch`` (default: the trials to run shared evenly over
+``--workers``), one batch per worker (:mod:`loopfit.bench.offline`): their NFQ iterations are
+fitted together and the policies due a test tested together, each trial recording what it
+records alone but its ``wall_s`` (its share of the batch's time, plus its own FQE time).
+Results go to ``<out>/results.json`` after every batch, per trial; finished trials are not run
+again.
 
 ``--fqe N`` chooses among the checkpoints and the last iteration without the test set: Fitted
 Q Evaluation (:mod:`loopfit.learn.fqe`, N iterations on the same random episodes) estimates
@@ -41,18 +47,24 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from loopfit.bench.executors import random_episodes, read_json, run_parallel, write_json
+from loopfit.bench.executors import random_episodes, read_json, write_json
+from loopfit.bench.offline import add_batch_option, batch_size, iterate_in_lockstep, run_batches
 from loopfit.bench.store import default_out, publish
+from loopfit.control.base import Controller
+from loopfit.data.transitions import Transitions
+from loopfit.experiment.lockstep import evaluate_together
 from loopfit.experiment.rundir import environment_info
 from loopfit.learn import NFQ, NFQConfig, RpropConfig
+from loopfit.learn.base import BatchLearner
 from loopfit.learn.fqe import rank_policies
 from loopfit.learn.registry import learner_config, make_learner
-from loopfit.metrics import evaluate
 from loopfit.tasks import make_task
+from loopfit.tasks.base import Task
 
 PAPER = {50: 23, 100: 44, 150: 48, 200: 50, 300: 50, 400: 50}  # successes of 50 (Table 1)
 BUDGETS = (50, 100, 150, 200, 300, 400)
@@ -61,9 +73,20 @@ NFQ_OPTIONS: dict = {"reinitialise": True}
 kept the greedy policy succeeds only now and then; the pilot is in docs/notebook.md)."""
 
 
-def run_trial(
-    repetition: int,
-    episodes: int,
+@dataclass
+class _Trial:
+    """One repetition and budget of a lockstep batch: its data, learner and tests so far."""
+
+    repetition: int
+    episodes: int
+    data: Transitions
+    learner: BatchLearner
+    successes: dict[int, bool] = field(default_factory=dict)
+    candidates: dict[str, Controller] = field(default_factory=dict)
+
+
+def run_trials(
+    trials: list[tuple[int, int]],
     iterations: int,
     epochs: int,
     checkpoints: tuple[int, ...],
@@ -72,57 +95,112 @@ def run_trial(
     learner: str = "nfq",
     learner_options: dict | None = None,
 ) -> dict:
-    """NFQ on ``episodes`` random episodes of repetition ``repetition``; test at checkpoints,
-    and with ``test_every_iteration`` also after every iteration until a policy succeeds;
-    ``fqe_iterations`` > 0 ranks the checkpoints' policies by Fitted Q Evaluation."""
-
+    """The trials ``(repetition, episodes)`` of one lockstep batch: per trial, NFQ on its
+    ``episodes`` random episodes of repetition ``repetition``, the learners iterating together;
+    the policies due (checkpoints, the last iteration and with ``test_every_iteration`` every
+    iteration until one succeeds) are tested together; ``fqe_iterations`` > 0 ranks each
+    trial's checkpoint policies by Fitted Q Evaluation. Returns ``{"trials": [record, ...]}``,
+    each record the one the trial gets alone, but for ``wall_s``: the batch's lockstep time
+    shared evenly over its trials, plus the trial's own FQE time."""
     started = time.perf_counter()
     task = make_task("pole-balance")
+    batch = [_start_trial(task, r, b, epochs, learner, learner_options) for r, b in trials]
+    test_starts = task.test_start_states()
+
+    def test(iteration: int) -> None:
+        checkpoint = iteration in checkpoints or iteration == iterations
+        _test_due(task, batch, test_starts, iteration, checkpoint, test_every_iteration)
+
+    iterate_in_lockstep([t.learner for t in batch], [t.data for t in batch], iterations, test)
+    shared_s = (time.perf_counter() - started) / len(batch)
+    return {
+        "trials": [
+            _record(task, t, iterations, test_every_iteration, fqe_iterations, shared_s)
+            for t in batch
+        ]
+    }
+
+
+def _start_trial(
+    task: Task,
+    repetition: int,
+    episodes: int,
+    epochs: int,
+    learner: str,
+    learner_options: dict | None,
+) -> _Trial:
+    """The trial's random episodes and its fresh learner (seeded by the repetition)."""
     data = random_episodes(task, repetition, episodes, of=max(BUDGETS))
     if learner == "nfq":
-        nfq = NFQ(
-            task,
-            NFQConfig(hidden=(5, 5), rprop=RpropConfig(epochs=epochs), **NFQ_OPTIONS),
-            seed=repetition,
-        )
+        config = NFQConfig(hidden=(5, 5), rprop=RpropConfig(epochs=epochs), **NFQ_OPTIONS)
+        fitted: BatchLearner = NFQ(task, config, seed=repetition)
     else:
-        nfq = make_learner(learner, task, dict(learner_options or {}), seed=repetition)
-    test_starts = task.test_start_states()
-    successes: dict[int, bool] = {}
-    candidates = {}
-    for iteration in range(1, iterations + 1):
-        nfq.iterate(data, 1)
-        searching = test_every_iteration and not any(successes.values())
-        if searching or iteration in checkpoints or iteration == iterations:
-            controller = nfq.controller()
-            ev = evaluate(task, controller, test_starts, stop_on_failure=True)
-            successes[iteration] = bool(ev.success)
-            if iteration in checkpoints or iteration == iterations:
-                candidates[str(iteration)] = controller
+        fitted = make_learner(learner, task, dict(learner_options or {}), seed=repetition)
+    return _Trial(repetition, episodes, data, fitted)
+
+
+def _test_due(
+    task: Task,
+    batch: list[_Trial],
+    test_starts: np.ndarray,
+    iteration: int,
+    checkpoint: bool,
+    test_every_iteration: bool,
+) -> None:
+    """Test, all together, the policies of the trials due a test after ``iteration``: every
+    one at a ``checkpoint`` (kept as FQE's candidates), and with ``test_every_iteration``
+    each one whose policy has not yet succeeded."""
+    searching = [t for t in batch if test_every_iteration and not any(t.successes.values())]
+    due = batch if checkpoint else searching
+    controllers = [t.learner.controller() for t in due]
+    tested = evaluate_together(task, controllers, test_starts, stop_on_failure=True)
+    for trial, controller, ev in zip(due, controllers, tested, strict=True):
+        trial.successes[iteration] = bool(ev.success)
+        if checkpoint:
+            trial.candidates[str(iteration)] = controller
+
+
+def _record(
+    task: Task,
+    trial: _Trial,
+    iterations: int,
+    test_every_iteration: bool,
+    fqe_iterations: int,
+    shared_s: float,
+) -> dict:
+    """The trial's record (its FQE ranking first, with ``fqe_iterations`` > 0); ``wall_s``
+    is ``shared_s``, its share of the batch, plus its FQE time."""
+    successes = trial.successes
     first = min((i for i, ok in successes.items() if ok), default=None)
-    fqe = {}
-    if fqe_iterations:
-        fqe_started = time.perf_counter()
-        ranking = rank_policies(task, data, candidates, fqe_iterations, seed=repetition)
-        chosen = int(ranking[0][0])
-        fqe = {
-            "fqe": {
-                "estimates": dict(ranking),
-                "chosen": chosen,
-                "success": successes[chosen],
-                "wall_s": time.perf_counter() - fqe_started,
-            }
-        }
+    fqe = _fqe(task, trial, fqe_iterations) if fqe_iterations else {}
     return {
-        "repetition": repetition,
-        "episodes": episodes,
-        "transitions": len(data),
+        "repetition": trial.repetition,
+        "episodes": trial.episodes,
+        "transitions": len(trial.data),
         "success_at_iteration": successes,
         "final_success": successes[iterations],
         "any_success": any(successes.values()),
         "first_success_iteration": first if test_every_iteration else None,
         **fqe,
-        "wall_s": time.perf_counter() - started,
+        "wall_s": shared_s + (fqe["fqe"]["wall_s"] if fqe else 0.0),
+    }
+
+
+def _fqe(task: Task, trial: _Trial, fqe_iterations: int) -> dict:
+    """``{"fqe": ...}``: the trial's candidates ranked by Fitted Q Evaluation, its choice and
+    whether that one succeeded on the test set."""
+    started = time.perf_counter()
+    ranking = rank_policies(
+        task, trial.data, trial.candidates, fqe_iterations, seed=trial.repetition
+    )
+    chosen = int(ranking[0][0])
+    return {
+        "fqe": {
+            "estimates": dict(ranking),
+            "chosen": chosen,
+            "success": trial.successes[chosen],
+            "wall_s": time.perf_counter() - started,
+        }
     }
 
 
@@ -237,6 +315,7 @@ def main() -> None:
         help=f"episode budgets to run, comma-separated, of {', '.join(map(str, BUDGETS))}",
     )
     parser.add_argument("--workers", type=int, default=2)
+    add_batch_option(parser)
     parser.add_argument("--out", type=Path, default=default_out("nfq-pole-balancing"))
     parser.add_argument("--quick", action="store_true", help="2 repetitions, 50 and 100 episodes")
     parser.add_argument("--report-only", action="store_true")
@@ -291,25 +370,17 @@ def main() -> None:
     )
     records = [r for r in stored.get("per_trial", []) if "error" not in r] if same else []
     done = {(r["repetition"], r["episodes"]) for r in records}
-    jobs = [
-        (
-            (r, b),
-            (
-                r,
-                b,
-                args.iterations,
-                args.epochs,
-                checkpoints,
-                args.test_every_iteration,
-                args.fqe,
-                args.learner,
-                nfqca_options,
-            ),
-        )
-        for r in range(args.repetitions)
-        for b in budgets
-        if (r, b) not in done
-    ]
+    todo = [(r, b) for r in range(args.repetitions) for b in budgets if (r, b) not in done]
+    size = batch_size(parser, args.batch, len(todo), args.workers)
+    trial_args = (
+        args.iterations,
+        args.epochs,
+        checkpoints,
+        args.test_every_iteration,
+        args.fqe,
+        args.learner,
+        nfqca_options,
+    )
     started = time.perf_counter()
     errors: list[dict] = []
 
@@ -341,9 +412,12 @@ def main() -> None:
         write_json(path, results)
         return results
 
-    if not args.report_only and jobs:
-        print(f"{len(jobs)} trials to run ({len(done)} found finished)", flush=True)
-        run_parallel(run_trial, jobs, args.workers, on_result=save)
+    if not args.report_only and todo:
+        print(
+            f"{len(todo)} trials to run in lockstep batches of {size} ({len(done)} found finished)",
+            flush=True,
+        )
+        run_batches(run_trials, todo, size, trial_args, args.workers, on_trial=save)
     results = save()
     publish(args.out)
     print(table(results))
