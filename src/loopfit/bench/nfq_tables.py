@@ -19,7 +19,8 @@ import os
 import re
 import time
 from pathlib import Path
-from typing import Any
+from collections.abc import Sequence
+from typing import Any, TypeVar
 
 import numpy as np
 import yaml
@@ -33,6 +34,8 @@ from loopfit.experiment.lockstep import learn_many
 from loopfit.experiment.rundir import environment_info
 from loopfit.metrics import evaluate
 from loopfit.tasks import make_task
+
+T = TypeVar("T")
 
 
 def run_trials(task: str, seeds: list[int], episodes: int, out: str, overrides: dict) -> dict:
@@ -67,9 +70,9 @@ def run_trials(task: str, seeds: list[int], episodes: int, out: str, overrides: 
     return {"trials": [records[seed] for seed in seeds], "wall_s": time.perf_counter() - started}
 
 
-def batches(seeds: range, size: int) -> list[list[int]]:
-    """``seeds`` in consecutive lockstep batches of at most ``size``."""
-    return [list(seeds[i : i + size]) for i in range(0, len(seeds), size)]
+def batches(items: Sequence[T], size: int) -> list[list[T]]:
+    """``items`` (seeds, trials) in consecutive lockstep batches of at most ``size``."""
+    return [list(items[i : i + size]) for i in range(0, len(items), size)]
 
 
 def finished_trials(out: Path, seeds: range, episodes: int) -> list[dict]:

@@ -84,7 +84,7 @@ def run_batches(
             for trial, record in zip(batch, done["trials"], strict=True):
                 on_trial({"key": trial, **record})
 
-    jobs = [(tuple(b), (b, *args)) for b in batches(trials, size)]  # type: ignore[arg-type]
+    jobs = [(tuple(b), (b, *args)) for b in batches(trials, size)]
     run_parallel(function, jobs, workers, on_result=on_batch)
     if retry:
         alone = [((trial,), ([trial], *args)) for trial in retry]
