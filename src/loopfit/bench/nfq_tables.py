@@ -18,8 +18,8 @@ import copy
 import os
 import re
 import time
-from pathlib import Path
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
