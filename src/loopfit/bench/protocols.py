@@ -169,6 +169,12 @@ PROTOCOLS: tuple[Protocol, ...] = (
         workers=False,
     ),
     Protocol(
+        "quality",
+        "Riedmiller 2005, Neural fitted Q iteration (ECML), Table 3's linear controller; "
+        "Riedmiller, Neural RL for Control (lecture slides)",
+        "per task the best designed controller beside loopfit's learned one, with robustness",
+    ),
+    Protocol(
         "speed",
         "loopfit's own speed figures",
         "NFQ iteration (300 Rprop epochs) and batched policy evaluation timings",
