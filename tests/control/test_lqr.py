@@ -66,3 +66,24 @@ def test_cstr_lqr_sees_the_heating_increment_only_through_the_step_map():
     lqr = NearestAction(baseline_controllers(task)["LQR"], task.actions)
     ev = evaluate(task, lqr, task.test_start_states(50))
     assert ev.success and ev.mean_cycles_outside_goal < 60
+
+
+def _double_integrator_with_target(dt_s=0.1):
+    # state (p, v, r): a double integrator and an exogenous target position r (no input moves
+    # it, so (A, B) is not stabilisable and no Riccati solution exists on the full state)
+    A = ((0.0, 1.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    return LinearPlant(LinearParams(A, ((0.0,), (1.0,), (0.0,))), dt_s)
+
+
+def test_lqr_on_coordinates_regulates_the_state_relative_to_an_exogenous_one():
+    plant = _double_integrator_with_target()
+    T = np.array([[1.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # z = (p - r, v)
+    design = design_lqr(plant, np.eye(2), np.eye(1), coordinates=T)
+    on_z = design_lqr(_double_integrator(), np.eye(2), np.eye(1))
+    np.testing.assert_allclose(design.K, on_z.K @ T, rtol=1e-9)  # K = K_z T
+    np.testing.assert_allclose(design.poles, on_z.poles, rtol=1e-9)
+    assert design.as_dict()["coordinates"] == T.tolist() and design.A.shape == (3, 3)
+    with pytest.raises(ValueError, match="do not evolve on their own"):
+        design_lqr(plant, np.eye(2), np.eye(1), coordinates=np.array([[1.0, 0, 0], [0, 0, 1]]))
+    with pytest.raises(ValueError, match=r"Q of shape \(2, 2\)"):
+        design_lqr(plant, np.eye(3), np.eye(1), coordinates=T)

@@ -34,12 +34,19 @@ class LQRWeights:
     whose hint state is its steady state); ``linearisation`` as in
     :func:`loopfit.control.lqr.design_lqr` ("flow": the continuous-time Jacobians discretised
     with a zero-order hold; "step": the Jacobians of the one-cycle map).
+
+    ``coordinates`` T (k, n), if given, makes the LQR regulate z = T (x - x0) instead of the
+    state: for a plant with an exogenous state that no input moves (a road height), whose
+    equilibrium moves with it, so that the full state cannot be regulated to one point. The
+    rows of T must span coordinates that evolve on their own (T A = A_z T); ``Q`` is then
+    (k, k), on z.
     """
 
     Q: np.ndarray
     R: np.ndarray
     at_hint_state: bool = False
     linearisation: Literal["flow", "step"] = "flow"
+    coordinates: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         for label in ("Q", "R"):
@@ -48,6 +55,15 @@ class LQRWeights:
                 raise ValueError(f"LQR weight {label} must be a square matrix, got {value.shape}")
             value.flags.writeable = False
             object.__setattr__(self, label, value)
+        if self.coordinates is not None:
+            T = np.atleast_2d(np.array(self.coordinates, dtype=np.float64))
+            if T.ndim != 2 or T.shape[0] != self.Q.shape[0]:
+                raise ValueError(
+                    f"LQR coordinates must be a (k, n) matrix with k = {self.Q.shape[0]} rows, "
+                    f"one per row of Q; got {T.shape}"
+                )
+            T.flags.writeable = False
+            object.__setattr__(self, "coordinates", T)
         if self.linearisation not in ("flow", "step"):
             raise ValueError(f"linearisation must be 'flow' or 'step', got {self.linearisation!r}")
 
@@ -200,7 +216,8 @@ def profile_problems(task: Task) -> list[str]:
     The map variables must be state variables of the plant, the LQR weights must match the
     state and input dimensions (and a design at the hint state needs one), the PID's channel
     and held-input columns must lie in the observation, a PID drives one input, the main
-    parameter is one of the plant's and there is one observation range per observed column.
+    parameter is one of the plant's and there is one observation range per observed column
+    (with LQR coordinates, Q matches their number and they act on the plant's state).
     """
     profile, plant = task.profile, task.plant
     found = []
@@ -211,11 +228,15 @@ def profile_problems(task: Task) -> list[str]:
             found.append(f"map variables {profile.map_variables} not two of {names}")
     if profile.lqr is not None:
         n, m = plant.state_dim, plant.input_dim
-        if profile.lqr.Q.shape != (n, n) or profile.lqr.R.shape != (m, m):
+        T = profile.lqr.coordinates
+        k = n if T is None else T.shape[0]
+        if profile.lqr.Q.shape != (k, k) or profile.lqr.R.shape != (m, m):
             found.append(
                 f"LQR weights Q {profile.lqr.Q.shape}, R {profile.lqr.R.shape}; the plant needs "
-                f"({n}, {n}) and ({m}, {m})"
+                f"({k}, {k}) and ({m}, {m})"
             )
+        if T is not None and T.shape[1] != n:
+            found.append(f"LQR coordinates {T.shape}; the plant's state needs ({k}, {n})")
         if profile.lqr.at_hint_state and task.hint_states is None:
             found.append("LQR at the hint state, but the task has no hint state")
     if profile.pid is not None:
