@@ -7,7 +7,7 @@ import numpy as np
 from loopfit.plants.bus_suspension import BusSuspension
 from loopfit.tasks.base import Task
 from loopfit.tasks.costs import MinimumTimeCost
-from loopfit.tasks.profile import TaskProfile
+from loopfit.tasks.profile import LQRWeights, TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
 
@@ -15,6 +15,27 @@ _NAMES = ("x1", "x2", "y1", "x4", "w")
 FORCE_MAX_N = 10000.0
 TOLERANCE_M = 0.005
 ROAD_STEP_M = 0.1
+
+LQR_WEIGHTS = LQRWeights(
+    # The road height w is exogenous: no force moves it, so (A, B) is not stabilisable and the
+    # LQR regulates z = (x1 - w, x2, y1, x4) instead, coordinates that evolve without w (the
+    # tutorial's equations see W only through X1 - W); after a road step the bus rests at
+    # z = 0, body and wheel lifted by w. Bryson's rule, Q_ii = 1 / z_i,max^2 and
+    # R = 1 / u_max^2: the body within the road step's 0.1 m of the road, the body-wheel gap y1
+    # within the goal's 5 mm, the actuator's 10 kN; velocities and x4 unweighted. Saturated at
+    # +-10 kN.
+    np.diag([1.0 / ROAD_STEP_M**2, 0.0, 1.0 / TOLERANCE_M**2, 0.0]),
+    np.array([[1.0 / FORCE_MAX_N**2]]),
+    coordinates=np.array(
+        [
+            [1.0, 0.0, 0.0, 0.0, -1.0],
+            [0.0, 1.0, 0.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0, 0.0],
+        ]
+    ),
+)
+"""The LQR of ``bus-suspension``."""
 
 
 def _box(**bounds: tuple[float, float] | float) -> Box:
@@ -52,6 +73,8 @@ def bus_suspension() -> Task:
         hint_states=np.zeros((1, 5)),
         input_bounds=Box((-FORCE_MAX_N,), (FORCE_MAX_N,)),
         profile=TaskProfile(
+            designed=("lqr",),
+            lqr=LQR_WEIGHTS,
             # the quarter bus's body mass M1: the load the suspension carries (passengers)
             main_parameter="body_mass_kg",
             # y1 over the working set (+-0.25 m), w over the road steps (+-0.1 m); x1 +-0.3 m,
