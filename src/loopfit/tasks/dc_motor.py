@@ -172,4 +172,11 @@ def dcmotor_speed_tracking() -> Task:
         "dcmotor-speed-tracking",
         "Riedmiller et al. 2009 fig. 11: a DC motor speed set-point stepping every 3.3 s (NoTG)",
         exogenous=SetPointSteps(),
+        # the speed task's PI: it acts on the observed error E = w_d - w, so it follows every
+        # new set-point as it comes. On the test set it never fails, but after the last step
+        # 386 of 1000 episodes are still outside abs(E) <= 0.02 rad/s at the end (the slow
+        # integral after a voltage slew at 0.3 V per cycle); retuning the PI with the GA's
+        # squared-error fitness on this task settles fewer (109 of 1000), and no (kp, ki) of a
+        # grid did better than about 70 %
+        profile=replace(PROFILE, pid=SPEED_PI),
     )
