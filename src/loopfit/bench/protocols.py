@@ -149,7 +149,8 @@ PROTOCOLS: tuple[Protocol, ...] = (
     Protocol(
         "pid-tuning",
         f"{THESIS}, sect. 4.3.2",
-        "the genetic algorithm tunes the PIDs of the cart-pole, quadrotor and DC motor",
+        "the genetic algorithm tunes the PIDs of the cart-pole, quadrotor, DC motor, underwater "
+        "vehicle and mobile robot",
         trials_option=None,
         workers=False,
     ),

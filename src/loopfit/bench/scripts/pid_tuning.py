@@ -1,11 +1,13 @@
-"""GA-tuned PIDs (the quadrotor altitude thesis, sect. 4.3.2): cart-pole, quadrotor, DC motor.
+"""GA-tuned PIDs (the quadrotor altitude thesis, sect. 4.3.2): cart-pole, quadrotor, DC motor,
+underwater vehicle, mobile robot.
 
 Run with ``loopfit bench pid-tuning``. For each task: population 50, 60 generations, seed 0,
-fitness the mean squared error of the controlled variable over the evaluation cases (the
-thesis' three altitude cases; 20 of the cart-pole's test starts over 1000 cycles). Writes
-``bench/results/pid-tuning.json`` and one ``bench/results/pid-<task>.json`` per task (readable
-by ``loopfit compare TASK --controllers pid:FILE``); the gains go into
-``loopfit.control.presets.PID_GAINS`` by hand, with this command as their source.
+fitness the mean squared error of the controlled variable from its set-point over the
+evaluation cases (the thesis' three altitude cases; 20 of the cart-pole's test starts over 1000
+cycles). Writes ``bench/results/pid-tuning.json`` and one ``bench/results/pid-<task>.json`` per
+task (readable by ``loopfit compare TASK --controllers pid:FILE``); the gains go into the task's
+profile (``Task.profile.pid``, :class:`loopfit.tasks.profile.PIDPreset`) by hand, with this
+command as their source.
 """
 
 from __future__ import annotations
@@ -21,12 +23,16 @@ from loopfit.control.presets import pid_setup, save_pid
 from loopfit.experiment.rundir import environment_info
 from loopfit.learn.pid_tuning import GAConfig, tune_pid
 from loopfit.tasks import make_task
+from loopfit.tasks.underwater_vehicle import SET_POINT_M_S
 
 CASES = {
-    # task: (variable, evaluation starts, cycles, initial genome range)
-    "quadrotor-altitude": ("z_err", None, 500, (0.0, 1.0)),
-    "cartpole-regulator": ("x", 20, 1000, (0.0, 1.5)),
-    "dcmotor-speed": ("E", 20, 300, (0.0, 1.0)),
+    # task: (variable, its set-point, evaluation starts, cycles, initial genome range)
+    "quadrotor-altitude": ("z_err", 0.0, None, 500, (0.0, 1.0)),
+    "cartpole-regulator": ("x", 0.0, 20, 1000, (0.0, 1.5)),
+    "dcmotor-speed": ("E", 0.0, 20, 300, (0.0, 1.0)),
+    # half the 800-cycle test episode: the PIDs settle within 200 cycles, the rest adds time
+    "underwater-vehicle": ("v", SET_POINT_M_S, 20, 400, (0.0, 1.0)),
+    "mobile-robot-positioning": ("e", 0.0, 20, 300, (0.0, 1.0)),
 }
 
 
@@ -79,7 +85,7 @@ def main() -> None:
         "tasks": earlier.get("tasks", {}),  # tasks tuned before (not in --tasks) are kept
     }
     for name in names:
-        variable, n_starts, cycles, (low, high) = CASES[name]
+        variable, target, n_starts, cycles, (low, high) = CASES[name]
         task = make_task(name)
         starts = task.test_start_states(n_starts)
         start = time.perf_counter()
@@ -89,6 +95,7 @@ def main() -> None:
             variable,
             starts=starts,
             cycles=cycles,
+            target=target,
             config=config,
             seed=args.seed,
             init_low=low,
