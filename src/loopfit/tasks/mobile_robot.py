@@ -8,12 +8,31 @@ import numpy as np
 from loopfit.plants.mobile_robot import MobileRobot
 from loopfit.tasks.base import Task
 from loopfit.tasks.costs import MinimumTimeCost
-from loopfit.tasks.profile import TaskProfile
+from loopfit.tasks.profile import PIDChannel, PIDPreset, PIDStructure, TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
 
 _NAMES = ("p", "v", "e")
 SPEEDS_M_S = (-1.0, -0.2, 0.0, 0.2, 1.0)
+
+POSITION_PID = PIDPreset(
+    # A PID on the position error: the observation is (e, v) with e = p_d - p, so the PID acts
+    # on column 0 with set-point 0 (its error is -e, hence negative gains; the derivative on
+    # the measurement, -de/dt, is the speed v) and commands the speed, limited to the task's
+    # input range +-1 m/s (the span of its action set, which continuous learners get too).
+    # The robot integrates its speed, so no integral is needed for a zero offset:
+    # the integral of the error is clamped at +-0.1 m s (anti-windup) and the GA may use it.
+    PIDStructure(
+        (PIDChannel(0, setpoint=0.0, windup=0.1),),
+        u_min=min(SPEEDS_M_S),
+        u_max=max(SPEEDS_M_S),
+        scale=(-2.0, -1.0, -0.2),
+    ),
+    # loopfit bench pid-tuning --tasks mobile-robot-positioning (seed 0, 2026-12-19); the GA's
+    # ki is tiny and of the other sign (through the clamp at most 0.005 m/s)
+    gains=((-4.266273, 0.053480, -0.109168),),
+)
+"""The GA-tuned PID of ``mobile-robot-positioning``."""
 
 
 def _box(**bounds: tuple[float, float] | float) -> Box:
@@ -55,6 +74,7 @@ def mobile_robot_positioning() -> Task:
         observe=_observe,
         hint_states=np.array([[0.0, 0.0, 0.0]]),
         profile=TaskProfile(
+            pid=POSITION_PID,
             map_variables=("e", "v"),
             # the speed loop's time constant, the plant's only parameter (the robot's mass over
             # its drive's gain)

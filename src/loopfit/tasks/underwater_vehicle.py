@@ -7,13 +7,35 @@ import numpy as np
 from loopfit.plants.underwater_vehicle import UnderwaterVehicle
 from loopfit.tasks.base import Task
 from loopfit.tasks.costs import MinimumTimeCost
-from loopfit.tasks.profile import TaskProfile
+from loopfit.tasks.profile import PIDChannel, PIDPreset, PIDStructure, TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
 
 SET_POINT_M_S = 4.0
 TOLERANCE_M_S = 0.3
 THRUST_MAX_N = 30.0
+HOLDING_THRUST_N = UnderwaterVehicle().holding_thrust(SET_POINT_M_S)
+"""The thrust that holds the set-point, 16.82 N (:meth:`UnderwaterVehicle.holding_thrust`)."""
+
+SPEED_PID = PIDPreset(
+    # A PID on the speed v (observation column 0, set-point 4 m/s, derivative on the
+    # measurement), the holding thrust as feed-forward bias (as the quadrotor's hover pwm), the
+    # integral of the error clamped at +-1 m (anti-windup) and the output at the +-30 N thrust
+    # range. Genes are scaled to N per m/s (and per m, per m/s^2).
+    PIDStructure(
+        (PIDChannel(0, setpoint=SET_POINT_M_S, windup=1.0),),
+        bias=HOLDING_THRUST_N,
+        u_min=-THRUST_MAX_N,
+        u_max=THRUST_MAX_N,
+        scale=(10.0, 10.0, 1.0),
+    ),
+    # loopfit bench pid-tuning --tasks underwater-vehicle (seed 0, 2026-12-19). The GA's kp is
+    # slightly negative (the fitness hardly depends on it: the integral and the drag do the
+    # work); linearised at 4 m/s the loop is stable, poles -1.53 +- 1.09j 1/s (the drag's
+    # slope 3.35 1/s outweighs kp's -0.29 1/s)
+    gains=((-0.543481, 6.637917, -0.080495),),
+)
+"""The GA-tuned PID of ``underwater-vehicle``."""
 
 
 @register_task("underwater-vehicle")
@@ -44,6 +66,7 @@ def underwater_vehicle() -> Task:
         hint_states=np.array([[SET_POINT_M_S]]),
         input_bounds=Box((-THRUST_MAX_N,), (THRUST_MAX_N,)),
         profile=TaskProfile(
+            pid=SPEED_PID,
             # the vehicle's effective mass (its base; the model adds 1.5 sin(abs(v)) kg)
             main_parameter="mass_base_kg",
             observation_ranges=(10.0,),  # v over the starts, ReLe's velocityRange [-5, 5] m/s
