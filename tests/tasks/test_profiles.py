@@ -5,8 +5,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from loopfit.control.baselines import baseline_controllers
+from loopfit.control.baselines import PID_LABEL, baseline_controllers
 from loopfit.control.designed import designed_kind
+from loopfit.metrics import evaluate
 from loopfit.tasks import make_task, task_names
 from loopfit.tasks.integrating import with_integrating_input
 from loopfit.tasks.markov import with_action_repeat, with_history, with_observation_noise
@@ -33,6 +34,27 @@ def test_every_registered_profile_is_consistent(name):
         assert u.shape == (2, task.plant.input_dim) and np.isfinite(u).all(), label
 
 
+@pytest.mark.parametrize(
+    ("name", "kind", "in_goal"),
+    [
+        ("aircraft-pitch", "LQR", 1.0),
+        ("bus-suspension", "LQR", 1.0),
+        ("underwater-vehicle", PID_LABEL, 1.0),
+        ("mobile-robot-positioning", PID_LABEL, 1.0),
+        # the speed task's PI after set-point steps: 614 of the 1000 test episodes end in the
+        # goal (tasks/dc_motor.py says why)
+        ("dcmotor-speed-tracking", PID_LABEL, 0.4),
+    ],
+)
+def test_designed_controllers_reach_the_goal_without_failing(name, kind, in_goal):
+    task = make_task(name)
+    baselines = baseline_controllers(task)
+    assert list(baselines) == [kind]
+    starts = task.test_start_states()[:10]
+    ev = evaluate(task, baselines[kind], starts)
+    assert ev.failures == 0 and ev.ended_in_goal >= in_goal * len(starts), ev
+
+
 def test_problems_name_what_does_not_fit():
     task = make_task("cartpole-regulator")
     profile = TaskProfile(
@@ -43,6 +65,13 @@ def test_problems_name_what_does_not_fit():
     problems = profile_problems(dataclasses.replace(task, profile=profile))
     assert any("map variables" in p for p in problems)
     assert any("LQR weights Q (3, 3)" in p for p in problems)
+    coordinates = LQRWeights(np.eye(2), np.eye(1), coordinates=np.ones((2, 3)))
+    problems = profile_problems(
+        dataclasses.replace(task, profile=TaskProfile(designed=("lqr",), lqr=coordinates))
+    )
+    assert any("LQR coordinates (2, 3); the plant's state needs (2, 4)" in p for p in problems)
+    with pytest.raises(ValueError, match="one per row of Q"):
+        LQRWeights(np.eye(2), np.eye(1), coordinates=np.ones((3, 4)))
     profile = TaskProfile(main_parameter="mass", observation_ranges=(1.0, 2.0))
     problems = profile_problems(dataclasses.replace(task, profile=profile))
     assert any("main parameter 'mass' not one of plant 'cartpole'" in p for p in problems)
