@@ -19,7 +19,8 @@ $(STAMP): $(BIN)/python pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/loopfit learn cartpole-regulator --episodes 300 --seed 0 --reinit --out runs/demo --force
+	$(BIN)/loopfit learn cartpole-regulator --episodes 150 --seed 0 --reinit --set rprop.kernel=compiled \
+		--out runs/demo --force
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

@@ -113,6 +113,7 @@ def figure(results: dict, out: Path) -> Path:
         ax.set_xticks(x, [str(v) for v in x])
         ax.set_xlabel(label)
         ax.set_ylabel("trials per hour")
+        ax.set_ylim(bottom=0)
         ax.grid(alpha=0.3)
         ax.legend()
     fig.suptitle(f"{results['protocol']}: {rows[0]['trials']} trials on {results['cores']} cores")

@@ -183,6 +183,51 @@ def bang_bang_q_network(gains: np.ndarray, sharpness: float = 20.0) -> MLP:
     return net
 
 
+def lockstep_profile(trials: int, episodes: int, kernel: str, out: str | Path) -> dict:
+    """Where the time of ``trials`` Table 3 trials in lockstep goes (cProfile, one thread).
+
+    The recorded Table 3 setting with Rprop ``kernel``, seeds 0..trials-1, the first
+    ``episodes`` episodes, run directories under ``out``; the wall time and the cumulative
+    seconds of the rounds' fits, tests, collection and records, and of torch's Rprop step.
+    """
+    import cProfile
+    import pstats
+
+    from loopfit.bench.scripts.nfq_cartpole_regulator import SETTING
+    from loopfit.experiment.lockstep import learn_many
+
+    setting = copy.deepcopy(SETTING)
+    setting["nfq"]["rprop"] = {"kernel": kernel}
+    configs = [
+        LearnConfig.from_dict(
+            {**setting, "task": "cartpole-regulator", "episodes": episodes, "seed": seed}
+        )
+        for seed in range(trials)
+    ]
+    profile = cProfile.Profile()
+    started = time.perf_counter()
+    profile.enable()
+    learn_many(configs, [Path(out) / f"seed-{seed}" for seed in range(trials)], force=True)
+    profile.disable()
+    wall = time.perf_counter() - started
+    stats = pstats.Stats(profile).stats  # type: ignore[attr-defined]
+
+    def cumulative(function: str, module: str = "") -> float:
+        return sum(v[3] for k, v in stats.items() if k[2] == function and module in k[0])
+
+    return {
+        "trials": trials,
+        "episodes": episodes,
+        "kernel": kernel,
+        "wall_s": wall,
+        "fits_s": cumulative("fit_round"),
+        "tests_s": cumulative("evaluate_round"),
+        "collection_s": cumulative("collect", "run.py"),
+        "records_s": cumulative("record", "run.py"),
+        "torch_rprop_step_s": cumulative("step", "rprop.py"),
+    }
+
+
 def batched_evaluation_timing(n_policies: int = 20, n_starts: int | None = None) -> list[dict]:
     """K = ``n_policies`` greedy 5-5-5-1 policies on the regulator's test set (1000 starts x
     3000 cycles): one by one (:func:`evaluate`) and all at once (:func:`evaluate_many`), same
