@@ -184,8 +184,15 @@ def test_a_resumed_benchmark_gives_the_table_of_one_run_straight(tmp_path, monke
     assert not (resumed / "trial-001").exists()
     assert runner.invoke(app, [*base, "--trials", "2", "--out", str(resumed)]).exit_code == 0
     assert (resumed / "trial-000" / "summary.json").read_text() == first  # not rerun
-    table = results_table(straight / "results.json")
-    assert table == results_table(resumed / "results.json") and "loopfit" in table
+
+    def figures(results: Path) -> str:
+        """The table without the run's wall time and bound (measured by each run itself)."""
+        lines = results_table(results).splitlines()
+        assert any(line.startswith("wall time ") for line in lines)
+        return "\n".join(line for line in lines if not line.startswith("wall time "))
+
+    table = figures(straight / "results.json")
+    assert table == figures(resumed / "results.json") and "loopfit" in table
     assert not (tmp_path / "bench" / "results").exists()  # not a results set of the store
 
     def learned(folder):  # what each trial learned, without its wall time and machine

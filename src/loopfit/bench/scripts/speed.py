@@ -14,9 +14,11 @@ from __future__ import annotations
 
 import argparse
 import copy
+import cProfile
 import dataclasses
 import json
 import platform
+import pstats
 import time
 from pathlib import Path
 
@@ -24,9 +26,10 @@ import numpy as np
 import torch
 
 from loopfit.bench.arithmetic import fit_flops, matmul_peak, seconds
-from loopfit.bench.scripts import nfq_mountaincar, quadrotor_study
+from loopfit.bench.scripts import nfq_cartpole_regulator, nfq_mountaincar, quadrotor_study
 from loopfit.control.baselines import lqr_design
 from loopfit.experiment import LearnConfig, learn
+from loopfit.experiment.lockstep import learn_many
 from loopfit.experiment.rundir import environment_info
 from loopfit.learn import MLP, MLPSpec, RpropConfig, RpropFitter
 from loopfit.learn.nfq import GreedyQController
@@ -190,13 +193,7 @@ def lockstep_profile(trials: int, episodes: int, kernel: str, out: str | Path) -
     ``episodes`` episodes, run directories under ``out``; the wall time and the cumulative
     seconds of the rounds' fits, tests, collection and records, and of torch's Rprop step.
     """
-    import cProfile
-    import pstats
-
-    from loopfit.bench.scripts.nfq_cartpole_regulator import SETTING
-    from loopfit.experiment.lockstep import learn_many
-
-    setting = copy.deepcopy(SETTING)
+    setting = copy.deepcopy(nfq_cartpole_regulator.SETTING)
     setting["nfq"]["rprop"] = {"kernel": kernel}
     configs = [
         LearnConfig.from_dict(
