@@ -47,14 +47,8 @@ def run_trials(task: str, seeds: list[int], episodes: int, out: str, overrides: 
     it ran (lockstep trials share it; each summary's own ``wall_s`` is its time in the batch).
     """
     started = time.perf_counter()
-    records: dict[int, dict] = {}
-    todo: list[int] = []
-    for seed in seeds:
-        run = RunDirectory(Path(out) / f"trial-{seed:03d}")
-        if run.summary.exists() and run.load_summary().episodes >= episodes:
-            records[seed] = {"seed": seed, "summary": run.load_summary().to_dict(), "reused": True}
-        else:
-            todo.append(seed)
+    records = {o["seed"]: o for o in finished_trials(Path(out), seeds, episodes)}
+    todo = [seed for seed in seeds if seed not in records]
     if todo:
         runs = [RunDirectory(Path(out) / f"trial-{seed:03d}") for seed in todo]
         configs = [
@@ -75,7 +69,7 @@ def batches(items: Sequence[T], size: int) -> list[list[T]]:
     return [list(items[i : i + size]) for i in range(0, len(items), size)]
 
 
-def finished_trials(out: Path, seeds: range, episodes: int) -> list[dict]:
+def finished_trials(out: Path, seeds: Sequence[int], episodes: int) -> list[dict]:
     """Summaries of the trials under ``out`` that ran all ``episodes``."""
 
     outcomes = []

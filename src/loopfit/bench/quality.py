@@ -44,6 +44,7 @@ from typing import Any
 
 import numpy as np
 
+from loopfit.bench.scripts import nfq_cartpole_regulator, nfq_cstr, nfqca_maglev
 from loopfit.bench.store import COMPACT_DIR, RESULTS_FILE, store_root
 from loopfit.control.base import Controller, stack_controllers
 from loopfit.control.baselines import PID_LABEL, baseline_controllers
@@ -133,8 +134,7 @@ QUALITY_TASKS: tuple[QualityTask, ...] = (
         "cartpole-regulator",
         "x",
         0.0,
-        # NFQ 2005 Table 3's recorded setting (bench/configs/nfq-cartpole-regulator.yaml)
-        {"gamma": 0.98, "iterations_per_episode": 3, "nfq": {"reinitialise": True}},
+        nfq_cartpole_regulator.SETTING,  # NFQ 2005 Table 3's recorded setting
         500,
     ),
     QualityTask(
@@ -156,29 +156,14 @@ QUALITY_TASKS: tuple[QualityTask, ...] = (
         "cstr-temperature",
         "x2",  # the reactor temperature, to the goal band's centre (the steady state)
         None,
-        {
-            "gamma": 0.98,
-            "iterations_per_episode": 3,
-            "nfq": {
-                "reinitialise": True,
-                "hidden": [20, 20],
-                "q_form": "per_action",
-                "hidden_activation": "tanh",
-            },
-        },
+        nfq_cstr.SETTING,  # the recorded CSTR setting
         100,
     ),
     QualityTask(
         "maglev-regulator",
         "e",
         0.0,
-        {
-            "learner": "nfqca",
-            "gamma": 0.95,
-            "iterations_per_episode": 1,
-            "epsilon": 0.0,
-            "options": {"critic_hidden": [15, 20], "actor_hidden": [15], "reinitialise": True},
-        },
+        nfqca_maglev.SETTING,  # the recorded maglev setting (the lecture slides' networks)
         100,
     ),
     QualityTask("dcmotor-speed", "E", 0.0),
@@ -228,6 +213,19 @@ def _none_to_nan(value: float | None) -> float:
     return math.nan if value is None else float(value)
 
 
+FIGURES = (
+    "failures",
+    "ended_in_goal",
+    "mean_cycles_outside_goal",
+    "mean_cost",
+    "steady_state_error",
+    "rise_time_s",
+    "settling_time_s",
+    "input_total_variation",
+)
+"""The nominal figures of :class:`ControllerFigures`, in the order of a summary."""
+
+
 @dataclass(frozen=True)
 class ControllerFigures:
     """One controller's figures on a task's test set (module doc); NaN: undefined.
@@ -259,14 +257,7 @@ class ControllerFigures:
     def from_dict(cls, data: Mapping[str, Any]) -> ControllerFigures:
         """The figures of :meth:`as_dict` (``None`` back to NaN)."""
         data = dict(data)
-        for key in (
-            "mean_cycles_outside_goal",
-            "mean_cost",
-            "steady_state_error",
-            "rise_time_s",
-            "settling_time_s",
-            "input_total_variation",
-        ):
+        for key in FIGURES[2:]:  # the float figures
             data[key] = _none_to_nan(data[key])
         return cls(**data)
 
@@ -484,19 +475,6 @@ def learned_entry(
     time (the run's summary) and its figures on ``task`` (default: ``qtask``'s) and
     ``variants``."""
     return learned_entries(qtask, [run_dir], task, variants, starts)[0]
-
-
-FIGURES = (
-    "failures",
-    "ended_in_goal",
-    "mean_cycles_outside_goal",
-    "mean_cost",
-    "steady_state_error",
-    "rise_time_s",
-    "settling_time_s",
-    "input_total_variation",
-)
-"""The nominal figures of :class:`ControllerFigures`, in the order of a summary."""
 
 
 def trials_summary(entries: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:

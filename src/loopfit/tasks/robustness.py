@@ -67,16 +67,13 @@ def _positive_number(value: Any, label: str) -> float:
 
 def _scaled(value: Any, factor: float, parameter: str, plant: Plant) -> Any:
     """``value * factor`` for a number or a matrix of numbers (nested tuples), same type."""
+    not_a_number = f"parameter {parameter!r} of plant {plant.name!r} is not a number: {value!r}"
     if isinstance(value, bool | str):
-        raise ValueError(
-            f"parameter {parameter!r} of plant {plant.name!r} is not a number: {value!r}"
-        )
+        raise ValueError(not_a_number)
     try:
         array = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(
-            f"parameter {parameter!r} of plant {plant.name!r} is not a number: {value!r}"
-        ) from None
+        raise ValueError(not_a_number) from None
     scaled = array * factor
     if scaled.ndim == 0:
         return float(scaled)
