@@ -7,6 +7,7 @@ end drop out of the batch, so a batch of mostly failing policies costs little.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields
 
@@ -324,6 +325,38 @@ def run_episodes(
     if record_trajectories:
         trajectories = Trajectories(traj_x, traj_u, length, plant.dt_s)
     return Rollout(stats, transitions, trajectories)
+
+
+def split_rollout(
+    rollout: Rollout, sizes: Sequence[int], first_episode_ids: Sequence[int]
+) -> list[Rollout]:
+    """The rollout of one batch of consecutive independent groups (``run_episodes`` with
+    ``groups=sizes`` and ``first_episode_id=0``) as one rollout per group, group g's
+    episodes renumbered from ``first_episode_ids[g]``: what each group's run of its own
+    returns."""
+    if len(sizes) != len(first_episode_ids) or sum(sizes) != len(rollout.stats):
+        raise ValueError(
+            f"split_rollout needs one first episode id per group and group sizes adding up to "
+            f"the {len(rollout.stats)} episodes, got sizes {list(sizes)} and ids "
+            f"{list(first_episode_ids)}"
+        )
+    ends = np.cumsum(sizes)
+    starts = ends - np.asarray(sizes, np.int64)
+    data = rollout.transitions
+    cuts = None if data is None else np.searchsorted(data.episode, np.append(starts, ends[-1:]))
+    out = []
+    for g, (lo, hi) in enumerate(zip(starts, ends, strict=True)):
+        transitions = None
+        if data is not None:
+            part = data.select(slice(cuts[g], cuts[g + 1]))
+            shift = int(first_episode_ids[g]) - int(lo)
+            transitions = dataclasses.replace(part, episode=part.episode + shift)
+        trajectories = None
+        if rollout.trajectories is not None:
+            t = rollout.trajectories
+            trajectories = Trajectories(t.states[lo:hi], t.actions[lo:hi], t.lengths[lo:hi], t.dt_s)
+        out.append(Rollout(rollout.stats[lo:hi], transitions, trajectories))
+    return out
 
 
 def _per_group(

@@ -7,11 +7,13 @@ import numpy as np
 import pytest
 
 from loopfit.control import RandomController
+from loopfit.data.store import read_transitions
 from loopfit.experiment import LearnConfig, learn, learn_many
 from loopfit.experiment.lockstep import fit_together, iterate_together
 from loopfit.learn import NFQ, NFQConfig, RpropConfig
-from loopfit.learn.fitting import FitResult
+from loopfit.learn.fitting import FitResult, RpropFitter
 from loopfit.learn.network import MLP, MLPSpec
+from loopfit.learn.nfqca import NFQCAConfig
 from loopfit.loop import run_episodes
 from loopfit.tasks import make_task
 
@@ -51,6 +53,102 @@ def test_a_trial_of_a_lockstep_batch_equals_it_run_alone(tmp_path, kernel):
     assert [e for k, e in seen if k == 0] == [1, 2, 3, 4, 5, 6]
     assert sum(1 for k, _ in seen if k == 5) == 3
     assert len({s.seed for s in summaries}) == 8
+
+
+@pytest.mark.parametrize(
+    ("task", "options"),
+    [
+        # a designed prior, then rounds of one greedy and two exploring episodes
+        ("cartpole-regulator", dict(prior="lqr", prior_episodes=3, epsilon=0.2)),
+        # a stochastic task: every trial draws its own noise in the shared closed loop
+        ("dcmotor-speed", dict(epsilon=0.3)),
+    ],
+)
+def test_collections_run_together_give_each_trial_its_own_episodes(tmp_path, task, options):
+    """The training episodes of the four trials run in one closed loop per round
+    (``collect_round_together``), yet trial 2 collects the episodes it collects alone."""
+    settings = NFQConfig(rprop=RpropConfig(epochs=5, kernel="compiled"))
+    configs = [
+        LearnConfig(
+            task=task,
+            episodes=9,
+            seed=seed,
+            settings=settings,
+            episodes_per_round=3,
+            greedy_per_round=1,
+            **options,
+        )
+        for seed in range(4)
+    ]
+    outs = [tmp_path / f"seed-{seed}" for seed in range(4)]
+    learn_many(configs, outs)
+    learn(configs[2], tmp_path / "alone")
+
+    assert _metrics(outs[2]) == _metrics(tmp_path / "alone")
+    assert _records(outs[2]) == _records(tmp_path / "alone")
+    together = read_transitions(outs[2] / "transitions.parquet")
+    alone = read_transitions(tmp_path / "alone" / "transitions.parquet")
+    for field in ("state", "action_index", "cost", "episode", "time", "failure"):
+        np.testing.assert_array_equal(getattr(together, field), getattr(alone, field))
+    other = read_transitions(outs[1] / "transitions.parquet")
+    assert not np.array_equal(other.state[: len(alone)], alone.state[: len(other)])
+
+
+def _nfqca_config(seed: int, actor_kernel: str) -> LearnConfig:
+    settings = NFQCAConfig(
+        critic_rprop=RpropConfig(epochs=10, kernel="compiled"),
+        actor_rprop=RpropConfig(epochs=10, kernel=actor_kernel),
+        reinitialise=True,
+    )
+    return LearnConfig(
+        task="cartpole-regulator", learner="nfqca", episodes=4, seed=seed, settings=settings
+    )
+
+
+def test_nfqca_trials_in_lockstep_fit_their_critics_together_and_equal_their_solo_runs(
+    tmp_path, monkeypatch
+):
+    """The critics of four NFQCA trials in one ``fit_many`` per iteration, the actors each
+    by its own fit (the default kernel), every iteration: trial 1 equals its run alone in
+    every column."""
+    calls = []
+    original = RpropFitter.fit_many
+    monkeypatch.setattr(
+        RpropFitter,
+        "fit_many",
+        lambda self, nets, *a, **k: calls.append(len(nets)) or original(self, nets, *a, **k),
+    )
+    configs = [_nfqca_config(seed, "torch") for seed in range(4)]
+    outs = [tmp_path / f"seed-{seed}" for seed in range(4)]
+    learn_many(configs, outs)
+    assert calls == [4] * 4 * configs[0].iterations_per_episode  # the four critics together
+    learn(configs[1], tmp_path / "alone")
+    assert _metrics(outs[1]) == _metrics(tmp_path / "alone")
+    assert _records(outs[1]) == _records(tmp_path / "alone")
+
+
+def test_nfqca_actors_of_the_batched_kernel_are_fitted_together(tmp_path, monkeypatch):
+    """With ``actor_rprop.kernel="compiled"`` the four actors are one ``fit_actors`` call per
+    iteration; its float rounding differs from a fit alone, so the first round's policy and
+    test agree with the solo run (later rounds' data may part)."""
+    from loopfit.learn import nfqca
+
+    sizes = []
+    original = nfqca.fit_actors
+    monkeypatch.setattr(
+        nfqca, "fit_actors", lambda ls, obs: sizes.append(len(ls)) or original(ls, obs)
+    )
+    configs = [_nfqca_config(seed, "compiled") for seed in range(4)]
+    outs = [tmp_path / f"seed-{seed}" for seed in range(4)]
+    learn_many(configs, outs)
+    assert sizes == [4] * 4 * configs[0].iterations_per_episode
+    sizes.clear()
+    learn(configs[2], tmp_path / "alone")
+    assert sizes == [1] * 4 * configs[0].iterations_per_episode
+    first, solo = _metrics(outs[2])[0], _metrics(tmp_path / "alone")[0]
+    for column in ("episode_cycles", "episode_cost", "eval_failures", "eval_success"):
+        assert first[column] == solo[column]
+    assert float(first["nfq_mse"]) == pytest.approx(float(solo["nfq_mse"]), rel=1e-6)
 
 
 def test_learn_many_resumes_every_directory(tmp_path):

@@ -1,5 +1,6 @@
 """NFQCA: critic targets, the actor's fit through the critic, bounds, storage, learning."""
 
+import copy
 import dataclasses
 
 import numpy as np
@@ -16,6 +17,7 @@ from loopfit.learn.nfqca import (
     NFQCAConfig,
     PolicyController,
     differentiable_forward,
+    fit_actors,
 )
 from loopfit.loop import run_episodes
 from loopfit.metrics import evaluate
@@ -202,6 +204,30 @@ def test_one_actor_fit_lowers_the_critics_mean_value_with_the_critic_fixed():
     # and the actor has moved towards the bowl's bottom u = -x
     policy = learner.policy(np.array([[-0.8], [0.8]]))[:, 0]
     assert policy[0] > 0.4 and policy[1] < -0.4
+
+
+def test_actors_fitted_together_end_as_each_fitted_alone():
+    """fit_actors of K=6 learners on observation sets of different sizes: every actor ends
+    as its own fit leaves it, to float32 rounding (the batched products round differently),
+    its critic untouched; the inputs of its policy agree to far below the bounds' width."""
+    task = make_task("cartpole-regulator")
+    config = NFQCAConfig(actor_rprop=RpropConfig(epochs=20))
+    learners = [NFQCA(task, config, seed=seed) for seed in range(6)]
+    observations = [
+        task.observation(task.sample_train_starts(np.random.default_rng(seed), 50 + 40 * seed))
+        for seed in range(6)
+    ]
+    alone = [copy.deepcopy(learner) for learner in learners]
+    critics = [learner.critic.theta.clone() for learner in learners]
+    together = fit_actors(learners, observations)
+    for k, (learner, solo, obs) in enumerate(zip(learners, alone, observations, strict=True)):
+        result = solo.fit_actor(obs)
+        assert together[k].final_value == pytest.approx(result.final_value, abs=1e-4)
+        assert together[k].initial_value == pytest.approx(result.initial_value, abs=1e-6)
+        torch.testing.assert_close(learner.critic.theta, critics[k], rtol=0, atol=0)
+        np.testing.assert_allclose(learner.policy(obs), solo.policy(obs), atol=1e-2)
+    with pytest.raises(ValueError, match="one observation set per learner"):
+        fit_actors(learners, observations[:2])
 
 
 def test_the_saturation_penalty_keeps_the_actor_out_of_deep_saturation():

@@ -112,6 +112,14 @@ class EpsilonGreedy(DiscreteController):
     def select(self, keep: np.ndarray) -> None:
         self.greedy.select(keep)
 
+    @classmethod
+    def stacked(cls, controllers: Sequence[Controller], sizes: Sequence[int]) -> Controller | None:
+        """:class:`StackedEpsilonGreedy`: the greedy controllers stacked by their own fast
+        path, each block's random actions drawn from its own Generator."""
+        if not all(type(c) is EpsilonGreedy for c in controllers):
+            return None
+        return StackedEpsilonGreedy(controllers, sizes)  # type: ignore[arg-type]
+
 
 class NearestAction(DiscreteController):
     """Maps any controller's continuous input onto the nearest of a discrete action set.
@@ -272,6 +280,46 @@ class StackedDiscreteController(StackedController, DiscreteController):
 
     def act(self, observations: np.ndarray) -> np.ndarray:
         return self.actions[self.act_index(observations)]
+
+
+class StackedEpsilonGreedy(StackedDiscreteController):
+    """K epsilon-greedy controllers over consecutive row blocks: their greedy controllers as
+    one :func:`stack_controllers` (a batched forward where their class has one), then for
+    each block the draws its :class:`EpsilonGreedy` makes alone, from its own Generator, in
+    the same order; so every block acts as its controller alone does, to the bit."""
+
+    def __init__(self, controllers: Sequence[EpsilonGreedy], sizes: Sequence[int]) -> None:
+        super().__init__(controllers, sizes)
+        self.greedy = stack_controllers([c.greedy for c in controllers], sizes)
+        if not isinstance(self.greedy, DiscreteController):
+            raise ValueError("stacked epsilon-greedy controllers need discrete greedy ones")
+
+    def reset(self, n_episodes: int) -> None:
+        if n_episodes != sum(self.sizes):
+            raise ValueError(
+                f"this stack runs {sum(self.sizes)} episodes (blocks {self.sizes}), "
+                f"asked for {n_episodes}"
+            )
+        self.counts = np.array(self.sizes, np.int64)
+        self.greedy.reset(n_episodes)
+
+    def select(self, keep: np.ndarray) -> None:
+        keep = np.asarray(keep, bool)
+        parts = np.split(keep, np.cumsum(self.counts)[:-1])
+        self.counts = np.array([int(p.sum()) for p in parts], np.int64)
+        self.greedy.select(keep)
+
+    def act_index(self, observations: np.ndarray) -> np.ndarray:
+        index = np.asarray(self.greedy.act_index(observations)).copy()  # type: ignore[union-attr]
+        end = 0
+        for k, count in enumerate(self.counts):
+            if count:
+                c: EpsilonGreedy = self.controllers[k]  # type: ignore[assignment]
+                block = index[end : end + count]
+                explore = c.rng.random(count) < c.epsilon
+                block[explore] = c.rng.integers(0, len(c.actions), size=int(explore.sum()))
+            end += count
+        return index
 
 
 def stack_controllers(controllers: Sequence[Controller], sizes: Sequence[int]) -> Controller:

@@ -9,11 +9,15 @@ when it is done.
 
 The three places where the K trials' computation can be batched:
 
-1. collection runs per trial: one batched closed loop for all K trials would need a controller
-   per block of rows (each trial's own policy and exploration Generator);
+1. collection goes through :func:`collect_round_together`: the training episodes of all
+   trials on one task run in one closed loop, each trial's a block of rows under its own
+   controller, exploring and drawing noise with its own Generator;
 2. fitting goes through :func:`fit_together`: NFQ's iterations are split into
    :meth:`~loopfit.learn.nfq.NFQ.patterns` and :meth:`~loopfit.learn.nfq.NFQ.fitted`, so that
-   the networks of all NFQ trials are fitted in one call (other learners iterate one by one);
+   the networks of all NFQ trials are fitted in one call, and NFQCA's into its critics'
+   patterns, their fits in one call, and its actors' fits (in one
+   :func:`~loopfit.learn.nfqca.fit_actors` with the batched actor kernel); other learners
+   iterate one by one;
    :func:`iterate_together` does the same for K learners iterating offline on fixed data;
 3. evaluation goes through :func:`evaluate_together`, one call for all trials due a test.
 """
@@ -22,20 +26,24 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Callable, Hashable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from loopfit.control.base import Controller
+from loopfit.control.base import Controller, stack_controllers
 from loopfit.data.transitions import Transitions
 from loopfit.experiment.config import LearnConfig
+from loopfit.experiment.rounds import Collection, run_collection
 from loopfit.experiment.run import EpisodeReport, Trial
 from loopfit.experiment.rundir import LearnSummary
 from loopfit.learn.base import BatchLearner
 from loopfit.learn.fitting import FitResult, RpropFitter
 from loopfit.learn.network import MLP
-from loopfit.learn.nfq import NFQ, FitJob
+from loopfit.learn.nfq import NFQ
+from loopfit.learn.nfqca import NFQCA, actor_fit_key
+from loopfit.loop import Rollout, run_episodes, split_rollout
 from loopfit.metrics import Evaluation, evaluate_many
 from loopfit.tasks.base import Task
 
@@ -69,8 +77,7 @@ def learn_many(
         active = [k for k, trial in enumerate(trials) if not trial.done]
         while active:
             batch = [trials[k] for k in active]
-            for trial in batch:
-                trial.collect()
+            collect_round_together(batch)
             fit_round(batch)
             for k, trial, evaluation in zip(active, batch, evaluate_round(batch), strict=True):
                 report = trial.record(evaluation)
@@ -90,6 +97,54 @@ def _per_trial(value: bool | Sequence[bool], n: int, name: str) -> list[bool]:
     return flags
 
 
+# -- collection ---------------------------------------------------------------------------
+def collect_round_together(trials: Sequence[Trial]) -> None:
+    """Every trial's training episodes of the round: the collections of one kind (prior,
+    greedy, exploring: controllers of one class) of the trials on the same task (and training
+    length) in one closed loop, each trial's episodes a block of rows
+    with its own controller and Generator (:func:`collect_together`); an online learner's,
+    which learns during its episodes, by itself."""
+    plans = [trial.plan() for trial in trials]
+    rollouts: list[list[Rollout | None]] = [[None] * len(plan) for plan in plans]
+    groups: dict[Hashable, list[tuple[int, int]]] = {}
+    for k, (trial, plan) in enumerate(zip(trials, plans, strict=True)):
+        c = trial.config
+        for j, collection in enumerate(plan):
+            key = (
+                (c.task, c.gamma, c.train_cycles, collection.kind)
+                if collection.on_step is None
+                else (k, j)
+            )
+            groups.setdefault(key, []).append((k, j))
+    for members in groups.values():
+        task = trials[members[0][0]].task
+        collections = [plans[k][j] for k, j in members]
+        for (k, j), rollout in zip(members, collect_together(task, collections), strict=True):
+            rollouts[k][j] = rollout
+    for trial, done in zip(trials, rollouts, strict=True):
+        trial.collected(done)  # type: ignore[arg-type]
+
+
+def collect_together(task: Task, collections: Sequence[Collection]) -> list[Rollout]:
+    """The rollouts of ``collections`` on ``task``, in one closed loop when there are several:
+    their controllers stacked over their blocks of starts (:func:`stack_controllers`), each
+    block drawing the task's noise from its own collection's Generator; each rollout equals
+    :func:`run_collection`'s of its collection alone."""
+    if len(collections) == 1 or any(c.on_step is not None for c in collections):
+        return [run_collection(task, c) for c in collections]
+    sizes = [len(c.starts) for c in collections]
+    rollout = run_episodes(
+        task,
+        stack_controllers([c.controller for c in collections], sizes),
+        np.concatenate([c.starts for c in collections]),
+        task.train_cycles,
+        rng=[c.rng for c in collections],
+        groups=sizes,
+        progress="collection (lockstep)",
+    )
+    return split_rollout(rollout, sizes, [c.first_episode for c in collections])
+
+
 # -- fitting ------------------------------------------------------------------------------
 def fit_round(trials: Sequence[Trial]) -> None:
     """The round's learning of every trial: the NFQ trials' iterations with their networks
@@ -102,7 +157,7 @@ def fit_round(trials: Sequence[Trial]) -> None:
     iterations = max((t.config.iterations_per_episode for t in together), default=0)
     for i in range(iterations):
         now = [t for t in together if i < t.config.iterations_per_episode]
-        learners: list[NFQ] = [t.learner for t in now]  # type: ignore[misc]
+        learners: list[NFQ | NFQCA] = [t.learner for t in now]  # type: ignore[misc]
         for trial, m in zip(now, _iterate_split(learners, [t.data for t in now]), strict=True):
             mse[id(trial)] = m
     for trial in together:
@@ -113,9 +168,10 @@ def iterate_together(
     learners: Sequence[BatchLearner], datasets: Sequence[Transitions]
 ) -> list[float]:
     """One iteration of every learner on its data (``learners[k]`` on ``datasets[k]``);
-    returns each one's fit MSE. Each ends exactly as its own ``iterate(data, 1)`` leaves it:
-    the NFQ learners (:func:`_splits_iterations`) with their networks fitted together
-    (:func:`fit_jobs`), any other by its own ``iterate``."""
+    returns each one's fit MSE. Each ends as its own ``iterate(data, 1)`` leaves it (to the
+    bit, except NFQCA actors of the batched kernel: to float32 rounding): the NFQ and NFQCA
+    learners (:func:`_splits_iterations`) with their networks fitted together
+    (:func:`_iterate_split`), any other by its own ``iterate``."""
     if len(learners) != len(datasets):
         raise ValueError(
             f"iterate_together needs one dataset per learner, got {len(learners)} learners "
@@ -128,13 +184,26 @@ def iterate_together(
             split.append(k)
         else:
             mse[k] = learner.iterate(data, 1)
-    nfqs: list[NFQ] = [learners[k] for k in split]  # type: ignore[misc]
+    nfqs: list[NFQ | NFQCA] = [learners[k] for k in split]  # type: ignore[misc]
     for k, m in zip(split, _iterate_split(nfqs, [datasets[k] for k in split]), strict=True):
         mse[k] = m
     return mse
 
 
-def _iterate_split(learners: Sequence[NFQ], datasets: Sequence[Transitions]) -> list[float]:
+def _iterate_split(learners: Sequence[NFQ | NFQCA], datasets: Sequence[Transitions]) -> list[float]:
+    """One iteration of every NFQ and NFQCA learner on its data, the NFQ learners' networks
+    fitted together (:func:`_iterate_nfq`), the NFQCA learners' critics and actors
+    (:func:`_iterate_nfqca`); returns each one's MSE."""
+    mse = [float("nan")] * len(learners)
+    for kind, iterate in ((NFQ, _iterate_nfq), (NFQCA, _iterate_nfqca)):
+        members = [k for k, learner in enumerate(learners) if isinstance(learner, kind)]
+        chosen = [learners[k] for k in members]
+        for k, m in zip(members, iterate(chosen, [datasets[k] for k in members]), strict=True):
+            mse[k] = m
+    return mse
+
+
+def _iterate_nfq(learners: Sequence[NFQ], datasets: Sequence[Transitions]) -> list[float]:
     """One NFQ iteration of every learner on its data, as :meth:`NFQ.patterns`, the fits of
     all the jobs (:func:`fit_jobs`), then :meth:`NFQ.fitted`; returns each one's MSE."""
     jobs = [learner.patterns(data) for learner, data in zip(learners, datasets, strict=True)]
@@ -144,13 +213,45 @@ def _iterate_split(learners: Sequence[NFQ], datasets: Sequence[Transitions]) -> 
     ]
 
 
+@dataclass(frozen=True)
+class _CriticJob:
+    """An NFQCA critic's fit, in the form :func:`fit_jobs` takes."""
+
+    nets: list[MLP]
+    inputs: np.ndarray
+    targets: np.ndarray
+
+
+def _iterate_nfqca(learners: Sequence[NFQCA], datasets: Sequence[Transitions]) -> list[float]:
+    """One NFQCA iteration of every learner on its data: :meth:`NFQCA.critic_patterns`, the
+    critics' fits (:func:`fit_jobs`), the actors' fits (:meth:`NFQCA.fit_actors_of`, those
+    that can run as one computation together), then :meth:`NFQCA.actor_fitted`; returns each
+    one's critic MSE."""
+    jobs = []
+    for learner, data in zip(learners, datasets, strict=True):
+        patterns = learner.critic_patterns(data)
+        jobs.append(_CriticJob([learner.critic], patterns.inputs, patterns.targets))
+    mse = [results[0].final_mse for results in fit_jobs(learners, jobs)]
+    groups: dict[Hashable, list[int]] = {}
+    for k, learner in enumerate(learners):
+        groups.setdefault(actor_fit_key(learner), []).append(k)
+    for members in groups.values():
+        chosen = [learners[k] for k in members]
+        observations = [learners[k].actor_observations(datasets[k]) for k in members]
+        for learner, result in zip(chosen, NFQCA.fit_actors_of(chosen, observations), strict=True):
+            learner.actor_fitted([result])
+    return mse
+
+
 def _splits_iterations(learner: object) -> bool:
-    """Whether ``learner`` iterates as NFQ does, by :meth:`NFQ.patterns` and
-    :meth:`NFQ.fitted` (a subclass with its own ``iterate`` does not)."""
-    return isinstance(learner, NFQ) and type(learner).iterate is NFQ.iterate
+    """Whether ``learner`` iterates as NFQ or NFQCA does, in the steps the lockstep runner
+    takes apart (a subclass with its own ``iterate`` does not)."""
+    if isinstance(learner, NFQ):
+        return type(learner).iterate is NFQ.iterate
+    return isinstance(learner, NFQCA) and type(learner).iterate is NFQCA.iterate
 
 
-def fit_jobs(learners: Sequence[NFQ], jobs: Sequence[FitJob]) -> list[list[FitResult]]:
+def fit_jobs(learners: Sequence[Any], jobs: Sequence[Any]) -> list[list[FitResult]]:
     """The fits of every job's networks (job k of ``learners[k]``), those of interchangeable
     fitters (:func:`fitter_key`) in one :func:`fit_together` call, each job's in its order."""
     groups: dict[Hashable, list[int]] = {}

@@ -14,6 +14,7 @@ transitions of another task, relabelled for this one (:func:`initial_transitions
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -25,24 +26,38 @@ from loopfit.data.transitions import Transitions
 from loopfit.experiment.compare import resolve_controller
 from loopfit.experiment.config import LearnConfig
 from loopfit.learn.base import BatchLearner
-from loopfit.loop import EpisodeStats, Rollout, run_episodes
+from loopfit.loop import EpisodeStats, Rollout, Step, run_episodes
 from loopfit.tasks.base import Task
 
 
-def collect_round(
+@dataclasses.dataclass
+class Collection:
+    """One batch of a round's training episodes that run together in one closed loop:
+    ``episodes`` (consecutive ids from ``first_episode``) from ``starts`` under
+    ``controller``, the task's noise drawn from ``rng``, ``on_step`` an online learner's."""
+
+    kind: str  # "prior", "greedy" or "explore"
+    controller: Controller
+    starts: np.ndarray
+    first_episode: int
+    rng: np.random.Generator
+    on_step: Callable[[Step], None] | None
+
+
+def plan_round(
     config: LearnConfig,
     task: Task,
     learner: BatchLearner,
     prior: Controller | None,
     first_episode: int,
     n: int,
-) -> list[Rollout]:
-    """The episodes ``first_episode .. first_episode + n - 1`` of one collection round.
+) -> list[Collection]:
+    """The collections of the episodes ``first_episode .. first_episode + n - 1``.
 
     Each episode's start draws from its own Generator seeded by (seed, episode id); a batch of
     episodes run together draws its exploration and noise from its first episode's (with one
     episode per round this is Riedmiller 2005's protocol, reproduced exactly). Episodes with
-    the same controller (module doc) run batched in one closed loop.
+    the same controller (module doc) form one collection.
     """
     groups: dict[str, list[int]] = {}
     for i in range(n):
@@ -56,7 +71,7 @@ def collect_round(
         else:
             kind = "explore"
         groups.setdefault(kind, []).append(episode)
-    rollouts = []
+    collections = []
     for kind, episodes in groups.items():
         rngs = [np.random.default_rng([config.seed, e]) for e in episodes]
         starts = np.concatenate(
@@ -70,19 +85,22 @@ def collect_round(
         else:
             controller = learner.exploring_controller(config.epsilon, rng)
         on_step = learner.observe if learner.online else None  # type: ignore[attr-defined]
-        rollouts.append(
-            run_episodes(
-                task,
-                controller,
-                starts,
-                task.train_cycles,
-                first_episode_id=episodes[0],
-                rng=rng,
-                on_step=on_step,
-                progress=f"collection ({kind})",
-            )
-        )
-    return rollouts
+        collections.append(Collection(kind, controller, starts, episodes[0], rng, on_step))
+    return collections
+
+
+def run_collection(task: Task, collection: Collection) -> Rollout:
+    """The closed loop of one collection, its transitions recorded."""
+    return run_episodes(
+        task,
+        collection.controller,
+        collection.starts,
+        task.train_cycles,
+        first_episode_id=collection.first_episode,
+        rng=collection.rng,
+        on_step=collection.on_step,
+        progress=f"collection ({collection.kind})",
+    )
 
 
 def train_start(

@@ -20,10 +20,12 @@ from loopfit.data.store import TransitionStore, read_transitions
 from loopfit.data.transitions import Transitions
 from loopfit.experiment.config import LearnConfig
 from loopfit.experiment.rounds import (
-    collect_round,
+    Collection,
     initial_transitions,
     join_stats,
+    plan_round,
     prior_controller,
+    run_collection,
 )
 from loopfit.experiment.rundir import (
     LearnSummary,
@@ -140,10 +142,19 @@ class Trial:
 
     def collect(self) -> None:
         """Collect the round's training episodes and append them to the stored transitions."""
+        task = self.task
+        self.collected([run_collection(task, c) for c in self.plan()])
+
+    def plan(self) -> list[Collection]:
+        """The round's collections (:func:`~loopfit.experiment.rounds.plan_round`), to be run
+        and handed to :meth:`collected`, in order."""
         self.n = n = self.round_size
-        config, task, learner = self.config, self.task, self.learner
-        self.rollouts = collect_round(config, task, learner, self.prior, self.episode, n)
-        self.data = self.store.append(Transitions.concat(r.transitions for r in self.rollouts))
+        return plan_round(self.config, self.task, self.learner, self.prior, self.episode, n)
+
+    def collected(self, rollouts: list[Rollout]) -> None:
+        """Store the rollouts of :meth:`plan`'s collections (the round's training episodes)."""
+        self.rollouts = rollouts
+        self.data = self.store.append(Transitions.concat(r.transitions for r in rollouts))
 
     def fit(self) -> None:
         """Run the learner's ``iterations_per_episode`` iterations on all transitions."""

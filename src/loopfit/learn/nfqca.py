@@ -28,6 +28,7 @@ bounds, or uniform random inputs with probability epsilon (the slides' epsilon-g
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import get_args
 
@@ -59,7 +60,10 @@ class NFQCAConfig:
         Activation of the hidden units of both networks (sigmoid, as in NFQ).
     critic_rprop, actor_rprop
         Full-batch Rprop settings and epochs per iteration: 300 for the critic, 100 for the
-        actor.
+        actor. The actor has no compiled kernel of its own: its ``kernel="compiled"`` has
+        trials in lockstep fit their actors as one computation (:func:`fit_actors`, equal
+        to their fits alone to float32 rounding); the default fits each alone, so a lockstep
+        trial equals its run alone to the bit.
     hint_to_goal_repeat
         Repeats of each hint pattern with target 0 (NFQ 2005: 100); 0, the default, switches
         hint-to-goal off (a tanh^2 cost is zero only at the set-point).
@@ -414,61 +418,53 @@ class NFQCA(BatchLearner):
         weight backtracking) on the actor's flat parameters; the gradient is backpropagated
         through the frozen critic's action input. The actor's input scaling is first set from
         ``observations`` (keeping its function). The loss adds the saturation penalty (see
-        :class:`NFQCAConfig`) and, with ``weight_decay``, weight_decay / 2 |w|^2.
+        :class:`NFQCAConfig`) and, with ``weight_decay``, weight_decay / 2 |w|^2. The fit is
+        :func:`fit_actors` of this learner alone.
         """
-        cfg = self.config.actor_rprop
-        penalty = self.config.saturation_penalty
-        z_limit = float(np.arctanh(self.config.saturation_limit))
-        obs = np.asarray(observations, dtype=np.float64)
-        self.actor.set_input_scaling(obs.mean(0), obs.std(0), keep_function=True)
-        obs_t = torch.as_tensor(obs, dtype=torch.float32)
-        z_actor = self.actor.normalise(obs_t)
-        critic_value = _FrozenCritic(self.critic, obs_t)
-        param = torch.nn.Parameter(self.actor.theta)  # shares storage with actor.theta
-        optimizer = torch.optim.Rprop(
-            [param],
-            lr=cfg.delta0,
-            etas=(cfg.eta_minus, cfg.eta_plus),
-            step_sizes=(cfg.delta_min, cfg.delta_max),
-            foreach=False,
-        )
-
-        def value_and_excess() -> tuple[torch.Tensor, torch.Tensor]:
-            pre = differentiable_forward(self.actor, z_actor, param, output_activation=False)
-            value = critic_value(self._map.inputs_t(torch.tanh(pre))).mean()
-            return value, torch.relu(pre.abs() - z_limit)
-
-        with torch.no_grad():
-            initial = float(value_and_excess()[0])
-        for _ in track(range(cfg.epochs), "fitting the actor (epochs)"):
-            optimizer.zero_grad(set_to_none=False)
-            loss, excess = value_and_excess()
-            if penalty:
-                loss = loss + penalty * excess.square().mean()
-            if cfg.weight_decay:
-                loss = loss + 0.5 * cfg.weight_decay * param.square().sum()
-            loss.backward()
-            optimizer.step()
-        with torch.no_grad():
-            final = float(value_and_excess()[0])
-        return ActorFitResult(initial, final, cfg.epochs)
+        return fit_actors([self], [observations])[0]
 
     # -- learning ---------------------------------------------------------------------------
     def iterate(self, transitions: Transitions, n: int = 1) -> float:
         """Run ``n`` NFQCA iterations on ``transitions``; returns the last critic fit's MSE."""
-        if len(transitions) == 0:
-            raise ValueError("NFQCA needs at least one transition")
-        observations = self.task.observation(transitions.state)
         mse = float("nan")
         for _ in range(n):
-            patterns = self.pattern_set(transitions)
-            if self.config.reinitialise:
-                self.critic.reset_parameters(self.generator)
-            self.critic.set_input_scaling(patterns.inputs.mean(0), patterns.inputs.std(0))
+            patterns = self.critic_patterns(transitions)
             mse = self.fitter.fit(self.critic, patterns.inputs, patterns.targets).final_mse
-            self.last_actor_fit = self.fit_actor(observations)
-            self.iterations += 1
+            self.actor_fitted(self.fit_actors_of([self], [self.actor_observations(transitions)]))
         return mse
+
+    def critic_patterns(self, transitions: Transitions) -> CriticPatterns:
+        """The first step of an iteration: the critic's pattern set under the current networks,
+        the critic prepared for its fit (fresh weights with ``reinitialise``, the patterns'
+        input scaling). Anyone may then fit :attr:`critic` to it with :attr:`fitter` (alone,
+        or beside other learners' critics, :mod:`loopfit.experiment.lockstep`)."""
+        if len(transitions) == 0:
+            raise ValueError("NFQCA needs at least one transition")
+        patterns = self.pattern_set(transitions)
+        if self.config.reinitialise:
+            self.critic.reset_parameters(self.generator)
+        self.critic.set_input_scaling(patterns.inputs.mean(0), patterns.inputs.std(0))
+        return patterns
+
+    def actor_observations(self, transitions: Transitions) -> np.ndarray:
+        """The observations (N, d) the actor is fitted on: those of every stored state."""
+        return self.task.observation(transitions.state)
+
+    def actor_fitted(self, results: Sequence[ActorFitResult]) -> None:
+        """The last step of an iteration: take the actor's fit (one result) and count it."""
+        (self.last_actor_fit,) = results
+        self.iterations += 1
+
+    @staticmethod
+    def fit_actors_of(
+        learners: Sequence[NFQCA], observations: Sequence[np.ndarray]
+    ) -> list[ActorFitResult]:
+        """Every learner's actor fit on its observations: all in one :func:`fit_actors` when
+        their actor Rprop asks for the batched kernel (``actor_rprop.kernel="compiled"``),
+        else each by its own :meth:`fit_actor`."""
+        if all(learner.config.actor_rprop.kernel == "compiled" for learner in learners):
+            return fit_actors(learners, observations)
+        return [learner.fit_actor(o) for learner, o in zip(learners, observations, strict=True)]
 
     def controller(self) -> PolicyController:
         """The deterministic policy of the current actor (a snapshot: later learning leaves it)."""
@@ -517,7 +513,7 @@ class NFQCA(BatchLearner):
 
 
 class _FrozenCritic:
-    """Q(o, a) for fixed observations as a differentiable function of the inputs a (B, m).
+    """The constants of Q(o, a) for fixed observations (B, d), as a function of the inputs a.
 
     The observation part of the critic's first layer, W1_o (o - mean_o) / std_o + b1, does not
     change while the actor is fitted and is computed once; only the action part is recomputed
@@ -535,9 +531,145 @@ class _FrozenCritic:
         self.rest = [(W.T.contiguous(), b) for W, b in layers[1:]]
         self.activations = critic.spec.activations()
 
+
+def fit_actors(
+    learners: Sequence[NFQCA], observations: Sequence[np.ndarray]
+) -> list[ActorFitResult]:
+    """:meth:`NFQCA.fit_actor` of K learners on their own observations, as one computation.
+
+    The K actors' parameters form one (K, P) Rprop leaf (Rprop is elementwise, so every weight
+    keeps its own step size); the actors and their frozen critics run as batched products over
+    the trials (``torch.baddbmm``), each trial's observations padded to the longest and its
+    losses averaged over its own rows, so that the sum of the K losses has each actor's own
+    gradient. Each actor ends as its own ``fit_actor`` leaves it to float32 rounding (the
+    batched products round differently from ``addmm``). All learners need one actor and
+    critic topology and one ``actor_rprop``, saturation guard and activation.
+    """
+    learners = list(learners)
+    if len(learners) != len(observations):
+        raise ValueError(
+            f"fit_actors needs one observation set per learner, got {len(learners)} learners "
+            f"and {len(observations)} sets"
+        )
+    if not learners:
+        return []
+    first = learners[0]
+    key = _actor_fit_form(first)
+    for learner in learners[1:]:
+        if _actor_fit_form(learner) != key:
+            raise ValueError(
+                "fit_actors needs learners with one actor and critic topology, activation, "
+                "actor_rprop and saturation guard; got differing ones"
+            )
+    cfg, penalty = first.config.actor_rprop, first.config.saturation_penalty
+    z_limit = float(np.arctanh(first.config.saturation_limit))
+    K, counts = len(learners), [len(o) for o in observations]
+    N = max(counts)
+    d = first.obs_dim
+    z_actor = torch.zeros(K, N, d)
+    mask = torch.zeros(K, N)
+    critics = []
+    for k, (learner, obs) in enumerate(zip(learners, observations, strict=True)):
+        obs = np.asarray(obs, dtype=np.float64)
+        learner.actor.set_input_scaling(obs.mean(0), obs.std(0), keep_function=True)
+        obs_t = torch.as_tensor(obs, dtype=torch.float32)
+        z_actor[k, : len(obs)] = learner.actor.normalise(obs_t)
+        mask[k, : len(obs)] = 1.0
+        critics.append(_FrozenCritic(learner.critic, obs_t))
+    count = torch.as_tensor(counts, dtype=torch.float32)
+    critic = _StackedFrozenCritics(critics, N)
+    low = torch.stack([learner._map.low_t for learner in learners])[:, None, :]  # (K, 1, m)
+    half = torch.stack([learner._map.half_range_t for learner in learners])[:, None, :]
+    sizes = first.actor_spec.topology
+    activations = first.actor_spec.activations()
+    param = torch.nn.Parameter(torch.stack([learner.actor.theta for learner in learners]))
+    optimizer = torch.optim.Rprop(
+        [param],
+        lr=cfg.delta0,
+        etas=(cfg.eta_minus, cfg.eta_plus),
+        step_sizes=(cfg.delta_min, cfg.delta_max),
+        foreach=False,
+    )
+
+    def values_and_excess() -> tuple[torch.Tensor, torch.Tensor]:
+        h, offset = z_actor, 0
+        for layer, (i, o) in enumerate(zip(sizes[:-1], sizes[1:], strict=True)):
+            W = param[:, offset : offset + o * i].view(K, o, i)
+            b = param[:, offset + o * i : offset + o * i + o]
+            offset += o * i + o
+            h = torch.baddbmm(b[:, None, :], h, W.transpose(1, 2))
+            if layer < len(sizes) - 2:
+                h = _activate(activations[layer], h)
+        inputs = low + (torch.tanh(h) + 1.0) * half
+        values = (critic(inputs) * mask).sum(1) / count  # (K,)
+        excess = torch.relu(h.abs() - z_limit) * mask[:, :, None]
+        return values, excess
+
+    with torch.no_grad():
+        initial = values_and_excess()[0].tolist()
+    m = first.action_dim
+    for _ in track(range(cfg.epochs), "fitting the actors (epochs)"):
+        optimizer.zero_grad(set_to_none=False)
+        values, excess = values_and_excess()
+        loss = values
+        if penalty:
+            loss = loss + penalty * excess.square().sum((1, 2)) / (count * m)
+        if cfg.weight_decay:
+            loss = loss + 0.5 * cfg.weight_decay * param.square().sum(1)
+        loss.sum().backward()
+        optimizer.step()
+    with torch.no_grad():
+        final = values_and_excess()[0].tolist()
+        for k, learner in enumerate(learners):
+            learner.actor.theta.copy_(param[k])
+    return [ActorFitResult(a, b, cfg.epochs) for a, b in zip(initial, final, strict=True)]
+
+
+def actor_fit_key(learner: NFQCA) -> tuple:
+    """Learners with equal keys fit their actors together (:meth:`NFQCA.fit_actors_of`): with
+    the batched kernel (``actor_rprop.kernel="compiled"``) those of one :func:`fit_actors`
+    form, else each only its own."""
+    if learner.config.actor_rprop.kernel != "compiled":
+        return ("own", id(learner))
+    return ("batched", *_actor_fit_form(learner))
+
+
+def _actor_fit_form(learner: NFQCA) -> tuple:
+    """What actor fits must share to run as one :func:`fit_actors` computation."""
+    c = learner.config
+    return (
+        learner.actor_spec,
+        learner.critic_spec,
+        c.actor_rprop,
+        c.saturation_penalty,
+        c.saturation_limit,
+    )
+
+
+class _StackedFrozenCritics:
+    """K :class:`_FrozenCritic` of one topology as one differentiable function of the inputs
+    (K, N, m), each on its own (padded) observations: Q values (K, N)."""
+
+    def __init__(self, critics: Sequence[_FrozenCritic], n_rows: int) -> None:
+        K, H1 = len(critics), critics[0].pre_obs.shape[1]
+        self.pre_obs = torch.zeros(K, n_rows, H1)
+        for k, c in enumerate(critics):
+            self.pre_obs[k, : len(c.pre_obs)] = c.pre_obs
+        self.W_act = torch.stack([c.W_act for c in critics])  # (K, m, H1)
+        self.act_mean = torch.stack([c.act_mean for c in critics])[:, None, :]
+        self.act_std = torch.stack([c.act_std for c in critics])[:, None, :]
+        self.rest = [
+            (
+                torch.stack([c.rest[i][0] for c in critics]),
+                torch.stack([c.rest[i][1] for c in critics])[:, None, :],
+            )
+            for i in range(len(critics[0].rest))
+        ]
+        self.activations = critics[0].activations
+
     def __call__(self, actions: torch.Tensor) -> torch.Tensor:
         z_act = (actions - self.act_mean) / self.act_std
-        h = _activate(self.activations[0], self.pre_obs + z_act @ self.W_act)
+        h = _activate(self.activations[0], self.pre_obs + torch.bmm(z_act, self.W_act))
         for (Wt, b), act in zip(self.rest, self.activations[1:], strict=True):
-            h = _activate(act, torch.addmm(b, h, Wt))
-        return h[:, 0]
+            h = _activate(act, torch.baddbmm(b, h, Wt))
+        return h[:, :, 0]

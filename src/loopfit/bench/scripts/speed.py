@@ -219,7 +219,8 @@ def lockstep_profile(trials: int, episodes: int, kernel: str, out: str | Path) -
         "wall_s": wall,
         "fits_s": cumulative("fit_round"),
         "tests_s": cumulative("evaluate_round"),
-        "collection_s": cumulative("collect", "run.py"),
+        "collection_s": cumulative("collect", "run.py")
+        + cumulative("collect_round_together", "lockstep.py"),
         "records_s": cumulative("record", "run.py"),
         "torch_rprop_step_s": cumulative("step", "rprop.py"),
     }
