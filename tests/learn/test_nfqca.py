@@ -230,6 +230,26 @@ def test_actors_fitted_together_end_as_each_fitted_alone():
         fit_actors(learners, observations[:2])
 
 
+def test_the_action_penalty_pulls_the_inputs_towards_the_centre_of_the_box():
+    """On a critic that prefers u = +1 slightly everywhere, the penalty's known pull wins
+    and the inputs stay near 0; without it the actor goes to the bound."""
+    task = integrator_task()
+    rng = np.random.default_rng(0)
+    x, u = rng.uniform(-1, 1, (400, 1)), rng.uniform(-U_MAX, U_MAX, (400, 1))
+    inputs = np.concatenate([x, u], 1)
+    targets = 0.5 - 0.01 * u[:, 0]  # a shallow slope towards u = +1
+    inputs_after = {}
+    for penalty in (0.0, 0.1):
+        config = NFQCAConfig(actor_rprop=RpropConfig(epochs=100), action_penalty=penalty)
+        learner = NFQCA(task, config, seed=0)
+        learner.critic.set_input_scaling(inputs.mean(0), inputs.std(0))
+        RpropFitter(RpropConfig(epochs=300)).fit(learner.critic, inputs, targets)
+        learner.fit_actor(x)
+        inputs_after[penalty] = learner.policy(x)[:, 0]
+    assert inputs_after[0.0].mean() > 0.8
+    assert np.abs(inputs_after[0.1]).max() < 0.2
+
+
 def test_the_saturation_penalty_keeps_the_actor_out_of_deep_saturation():
     task = integrator_task()
     config = NFQCAConfig(actor_rprop=RpropConfig(epochs=100), init_range=3.0)
@@ -357,6 +377,7 @@ def test_loading_mismatched_networks_is_refused():
         ({"init_range": 0.0}, "init_range"),
         ({"init_range": float("nan")}, "init_range"),
         ({"saturation_penalty": -1.0}, "saturation_penalty"),
+        ({"action_penalty": -0.1}, "action_penalty"),
         ({"saturation_limit": 1.0}, "saturation_limit"),
         ({"exploration": -0.5}, "exploration"),
     ],

@@ -445,7 +445,7 @@ def learned_entries(
         run = RunDirectory(run_dir)
         try:
             summary = run.load_summary()
-            controllers[str(k)] = run.load_controller("best")
+            controllers[str(k)] = run.load_controller("best", task)
         except (OSError, ValueError, KeyError) as error:
             entries[k] = {"run": str(run_dir), "error": f"{type(error).__name__}: {error}"}
             continue

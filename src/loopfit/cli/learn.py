@@ -26,7 +26,9 @@ from loopfit.experiment import LearnConfig, learn, learn_many, learn_offline
 from loopfit.experiment.config import merged_settings, upgraded
 from loopfit.experiment.lockstep import seeds_summary
 from loopfit.experiment.rundir import atomic_write_text
+from loopfit.experiment.verdict import versus_designed
 from loopfit.progress import default_columns, progress_display
+from loopfit.report.reports import REPORT_STARTS
 
 
 def _parse_hidden(text: str) -> tuple[int, ...]:
@@ -336,6 +338,9 @@ def _learn_command(
             fail(f"{e}; install the extra with: pip install 'loopfit[tensorboard]'")
     _print_summary(summary)
     if report and plots:
+        sentence = versus_designed(out, REPORT_STARTS)
+        if sentence is not None:
+            console.print(f"on the first {REPORT_STARTS} test starts: {sentence}")
         console.print(f"report: {report_or_fail(out)}")
     elif plots:
         paths = write_plots(out)

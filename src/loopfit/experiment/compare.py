@@ -62,7 +62,7 @@ def resolve_controller(task: Task, spec: str | ControllerSpec) -> tuple[str, Con
         if not run.config.exists():
             raise ValueError(f"{arg} is not a run directory (no config.yaml)")
         learner = LearnConfig.load(run.config).learner.upper()
-        return f"{learner} ({Path(arg).name})", run.load_controller(parsed.which)
+        return f"{learner} ({Path(arg).name})", run.load_controller(parsed.which, task)
     raise ValueError(f"unknown controller {str(parsed)!r}; valid: {SPECS_HELP}")
 
 

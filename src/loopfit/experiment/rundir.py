@@ -34,6 +34,7 @@ import torch
 
 from loopfit import __version__
 from loopfit.control.base import Controller
+from loopfit.control.held_input import on_task
 from loopfit.experiment.config import LearnConfig
 from loopfit.experiment.tensorboard import TensorBoardLog
 from loopfit.learn.base import BatchLearner
@@ -209,11 +210,19 @@ class RunDirectory:
             for index, name in enumerate(learner.networks())
         }
 
-    def load_controller(self, which: str = "best") -> Controller:
-        """The greedy controller of the best (falling back to the latest) or latest networks."""
+    def load_controller(self, which: str = "best", task: Task | None = None) -> Controller:
+        """The greedy controller of the best (falling back to the latest) or latest networks,
+        for the run's own task, or for ``task`` (a policy learned on its integrating-input form
+        holding the input itself, :func:`loopfit.control.held_input.on_task`)."""
         if which not in ("best", "latest"):
             raise ValueError(f"which must be 'best' or 'latest', got {which!r}")
-        config, task, cls = self.load_learner_class()
+        config, learned_on, cls = self.load_learner_class()
+        controller = self._load_controller(which, config, learned_on, cls)
+        return controller if task is None else on_task(controller, learned_on, task)
+
+    def _load_controller(
+        self, which: str, config: LearnConfig, task: Task, cls: type[BatchLearner]
+    ) -> Controller:
         names = list(cls(task, config.settings, seed=config.seed).networks())
         if which == "best" and not self.best_network.exists():
             which = "latest"

@@ -82,6 +82,12 @@ class NFQCAConfig:
         over its output pre-activations z, keeping abs(tanh(z)) near ``saturation_limit``
         (0.99: 99.5 % of the input range reachable) or below; 0 turns it off. loopfit's
         addition, not in Hafner & Riedmiller 2011.
+    action_penalty
+        The actor's loss gains ``action_penalty * mean(y^2)`` over its outputs y = tanh(z) in
+        [-1, 1], the distance of its inputs from the centre of the input box in half-ranges: a
+        known, noise-free pull towards the centre (behind an integrating input: towards no
+        change of the input) where the critic is too flat to tell the actions apart; 0, the
+        default, turns it off. loopfit's addition, not in Hafner & Riedmiller 2011.
     exploration
         Default exploration of :meth:`NFQCA.exploring_controller`: the Gaussian noise's
         standard deviation as a fraction of the input half-range (high - low) / 2, or the
@@ -109,6 +115,7 @@ class NFQCAConfig:
     init_range: float = 0.5
     saturation_penalty: float = 0.1
     saturation_limit: float = 0.99
+    action_penalty: float = 0.0
     exploration: float = 0.1
     exploration_noise: str = "gaussian"
     reinitialise: bool = False
@@ -145,6 +152,10 @@ class NFQCAConfig:
             raise ValueError(
                 f"saturation_penalty must be a number >= 0 (0: off), "
                 f"got {self.saturation_penalty!r}"
+            )
+        if not (np.isfinite(self.action_penalty) and self.action_penalty >= 0):
+            raise ValueError(
+                f"action_penalty must be a number >= 0 (0: off), got {self.action_penalty!r}"
             )
         if not 0 < self.saturation_limit < 1:
             raise ValueError(
@@ -562,6 +573,7 @@ def fit_actors(
                 "actor_rprop and saturation guard; got differing ones"
             )
     cfg, penalty = first.config.actor_rprop, first.config.saturation_penalty
+    action_penalty = first.config.action_penalty
     z_limit = float(np.arctanh(first.config.saturation_limit))
     K, counts = len(learners), [len(o) for o in observations]
     N = max(counts)
@@ -591,7 +603,7 @@ def fit_actors(
         foreach=False,
     )
 
-    def values_and_excess() -> tuple[torch.Tensor, torch.Tensor]:
+    def values_and_excess() -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         h, offset = z_actor, 0
         for layer, (i, o) in enumerate(zip(sizes[:-1], sizes[1:], strict=True)):
             W = param[:, offset : offset + o * i].view(K, o, i)
@@ -600,20 +612,22 @@ def fit_actors(
             h = torch.baddbmm(b[:, None, :], h, W.transpose(1, 2))
             if layer < len(sizes) - 2:
                 h = _activate(activations[layer], h)
-        inputs = low + (torch.tanh(h) + 1.0) * half
-        values = (critic(inputs) * mask).sum(1) / count  # (K,)
+        y = torch.tanh(h)
+        values = (critic(low + (y + 1.0) * half) * mask).sum(1) / count  # (K,)
         excess = torch.relu(h.abs() - z_limit) * mask[:, :, None]
-        return values, excess
+        return values, excess, y * mask[:, :, None]
 
     with torch.no_grad():
         initial = values_and_excess()[0].tolist()
     m = first.action_dim
     for _ in track(range(cfg.epochs), "fitting the actors (epochs)"):
         optimizer.zero_grad(set_to_none=False)
-        values, excess = values_and_excess()
+        values, excess, outputs = values_and_excess()
         loss = values
         if penalty:
             loss = loss + penalty * excess.square().sum((1, 2)) / (count * m)
+        if action_penalty:
+            loss = loss + action_penalty * outputs.square().sum((1, 2)) / (count * m)
         if cfg.weight_decay:
             loss = loss + 0.5 * cfg.weight_decay * param.square().sum(1)
         loss.sum().backward()
@@ -643,6 +657,7 @@ def _actor_fit_form(learner: NFQCA) -> tuple:
         c.actor_rprop,
         c.saturation_penalty,
         c.saturation_limit,
+        c.action_penalty,
     )
 
 

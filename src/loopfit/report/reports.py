@@ -18,9 +18,11 @@ from typing import Any
 import numpy as np
 
 from loopfit.control.baselines import baseline_controllers
+from loopfit.control.held_input import on_task
 from loopfit.data.store import read_transitions
 from loopfit.experiment import LearnConfig, RunDirectory
 from loopfit.experiment.compare import compare
+from loopfit.experiment.verdict import verdict_of
 from loopfit.report.animation import animate_trajectory, has_picture
 from loopfit.report.html import Page
 from loopfit.report.plots import (
@@ -29,6 +31,7 @@ from loopfit.report.plots import (
     plot_transitions,
     plot_value_map,
 )
+from loopfit.tasks import make_task
 
 REPORT_STARTS = 100
 """Test starts the report's statistics table and trajectories run (the first of the test set):
@@ -111,18 +114,25 @@ def write_run_report(
 
     page.heading("Test statistics beside the designed controllers")
     controllers = {}
+    judge = task if task.judged_on is None else make_task(task.judged_on)
+    if judge is not task:
+        page.paragraph(
+            f"Learned on {task.name}, judged on {judge.name}: its test starts and designed "
+            "controllers."
+        )
     if stored is None:
         page.note(f"{run.path} holds no network yet: only the designed controllers run.")
     else:
-        controllers[f"{learner} ({stored[1]})"] = stored[0].controller()
-    controllers.update(baseline_controllers(task))
-    test_starts = all_starts[:starts]
-    cycles = min(task.test_cycles, 1000)
-    comparison = compare(task, controllers, test_starts, cycles) if controllers else []
+        learned_label = f"{learner} ({stored[1]})"
+        controllers[learned_label] = on_task(stored[0].controller(), task, judge)
+    controllers.update(baseline_controllers(judge))
+    test_starts = judge.test_start_states()[:starts]
+    cycles = min(judge.test_cycles, 1000)
+    comparison = compare(judge, controllers, test_starts, cycles) if controllers else []
     if comparison:
         page.paragraph(
             f"The first {len(test_starts)} test starts, {cycles} cycles each "
-            f"({cycles * task.plant.dt_s:.1f} s)."
+            f"({cycles * judge.plant.dt_s:.1f} s)."
         )
         page.table(
             ("controller", "failure rate", "ended in goal", "cycles outside goal", "mean cost"),
@@ -137,6 +147,10 @@ def write_run_report(
                 for r in comparison
             ],
         )
+        if stored is not None:
+            sentence = verdict_of(comparison, learned_label, judge.goal is not None)
+            if sentence is not None:
+                page.paragraph(f"In words, on these starts: {sentence}")
 
     page.heading("Learning curve")
     if run.metrics.exists():
@@ -152,7 +166,7 @@ def write_run_report(
         page.heading("Test trajectories")
         trajectories = {r.label: r.trajectories for r in comparison}
         for k in range(min(2, len(test_starts))):
-            picture = plot_comparison(task, trajectories, k, plots / f"test_start{k}.png")
+            picture = plot_comparison(judge, trajectories, k, plots / f"test_start{k}.png")
             page.image(picture, f"Test start {k}: every controller from the same state.")
 
     variables = map_variables(task)
@@ -189,11 +203,11 @@ def write_run_report(
         page.note("No stored transitions (or a one-state plant).")
 
     page.heading("Animation")
-    if comparison and has_picture(task):
+    if comparison and has_picture(judge):
         traj = comparison[0].trajectories
         steps = int(traj.lengths[0])
         gif = animate_trajectory(
-            task,
+            judge,
             traj.states[0, : steps + 1],
             plots / "animation.gif",
             actions=traj.actions[0, :steps],

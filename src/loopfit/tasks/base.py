@@ -99,6 +99,11 @@ class Task:
     profile
         Designed controllers, value-map variables and picture (:mod:`loopfit.tasks.profile`);
         a transformation of the task derives its own.
+    judged_on
+        The registered task whose test set and designed controllers judge a policy learned
+        here, for a learning form of it (another cost, an integrating input: the same starts,
+        goal and failures; :func:`loopfit.control.held_input.on_task` runs the policy there);
+        ``None``: this task itself.
 
     The stochastic parts draw from the Generator the closed loop is given (seeded: same seed,
     same episodes).
@@ -130,6 +135,7 @@ class Task:
     start_sampler: StartSampler | None = None
     fixed_test_starts: np.ndarray | None = None
     profile: TaskProfile = field(default_factory=TaskProfile)
+    judged_on: str | None = None
 
     def __post_init__(self) -> None:
         actions = np.asarray(self.actions, dtype=np.float64)

@@ -23,7 +23,14 @@ from loopfit.tasks.canvas import (
     WHEEL,
     View,
 )
-from loopfit.tasks.costs import AvoidanceCost, MinimumTimeCost
+from loopfit.tasks.costs import (
+    AbsoluteInputCost,
+    AvoidanceCost,
+    MinimumTimeCost,
+    SumCost,
+    Tanh2Cost,
+)
+from loopfit.tasks.integrating import with_integrating_input
 from loopfit.tasks.picture import Frame
 from loopfit.tasks.profile import LQRWeights, PIDChannel, PIDPreset, PIDStructure, TaskProfile
 from loopfit.tasks.regions import Box
@@ -188,6 +195,47 @@ def cartpole_regulator() -> Task:
         profile=dataclasses.replace(
             PROFILE, pid=REGULATOR_PID, observation_ranges=REGULATOR_RANGES
         ),
+    )
+
+
+SMOOTH_INCREMENT_N = 2.0
+"""The largest force increment per cycle of ``cartpole-regulator-smooth`` [N]: full force
+reversal (+-10 N) in 10 cycles, 0.2 s."""
+
+
+@register_task("cartpole-regulator-smooth")
+def cartpole_regulator_smooth() -> Task:
+    """``cartpole-regulator`` learned through force increments, with a smooth cost.
+
+    The controller changes the held force by at most 2 N per cycle (the integrating input of
+    Riedmiller et al. 2009, case study II; the force stays within +-10 N and is part of the
+    state), so its input is continuous by construction. The cost adds to the minimum-time
+    cost (0.01 outside the goal) the lecture slides' tanh^2 term on x and theta (mu 0.05 m and
+    0.052 rad, at most 0.005), which pulls towards the set-point inside the goal where the
+    minimum-time cost is flat, and 0.001 per newton of force change (the input's total
+    variation, :class:`~loopfit.tasks.costs.AbsoluteInputCost`). Starts, goal, failures and
+    episode lengths are the regulator's, so a policy is judged on its test set (the held force
+    starts at 0 N); :class:`loopfit.control.held_input.HeldInputController` runs it on the
+    regulator itself.
+    """
+    increments = with_integrating_input(
+        cartpole_regulator(),
+        [-SMOOTH_INCREMENT_N, 0.0, SMOOTH_INCREMENT_N],
+        name="cartpole-regulator-smooth",
+    )
+    cost = SumCost(
+        (
+            increments.cost,
+            Tanh2Cost(index=(0, 2), mu=(0.05, 0.052), scale=0.005),
+            AbsoluteInputCost((0.001,)),
+        )
+    )
+    return dataclasses.replace(
+        increments,
+        description="cart-pole regulator through force increments of at most 2 N per cycle, "
+        "minimum-time + tanh^2 + total-variation cost",
+        cost=cost,
+        judged_on="cartpole-regulator",
     )
 
 
