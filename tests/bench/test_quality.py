@@ -262,7 +262,8 @@ def test_generic_labels_name_the_parameter_column():
 
 
 def test_a_learned_trial_is_measured_with_its_summarys_interaction_time(tmp_path):
-    """One NFQ episode on the cart-pole, then the task's record from the first 3 test starts."""
+    """One NFQCA episode on the smooth cart-pole, then the regulator's record from its first
+    3 test starts (the policy holding its force)."""
     q = quality_task("cartpole-regulator")
     learn_task, overrides = q.learn_overrides()
     run_trials(learn_task, [1000], 1, str(tmp_path / q.task), overrides)
@@ -284,4 +285,4 @@ def test_a_learned_trial_is_measured_with_its_summarys_interaction_time(tmp_path
     assert trial["figures"]["episodes"] == 3
     assert set(trial["figures"]["robustness"]) == set(record["variants"])
     text = render({"order": [q.task], "tasks": {q.task: record}})
-    assert "loopfit NFQ, median of 1 trial" in text
+    assert "loopfit NFQCA, median of 1 trial" in text

@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from loopfit.bench.scripts import nfq_cartpole_regulator, nfq_cstr, nfqca_maglev
+from loopfit.bench.scripts import nfq_cstr, nfqca_maglev
 from loopfit.bench.store import COMPACT_DIR, RESULTS_FILE, store_root
 from loopfit.control.base import Controller, stack_controllers
 from loopfit.control.baselines import PID_LABEL, baseline_controllers
@@ -134,21 +134,42 @@ QUALITY_TASKS: tuple[QualityTask, ...] = (
         "cartpole-regulator",
         "x",
         0.0,
-        nfq_cartpole_regulator.SETTING,  # NFQ 2005 Table 3's recorded setting
-        500,
+        # NFQCA through force increments with a smooth cost (cartpole-regulator-smooth), the
+        # setting of the pilots in docs/notebook.md (4 of 4 pilot seeds succeed)
+        {
+            "task": "cartpole-regulator-smooth",
+            "learner": "nfqca",
+            "iterations_per_episode": 1,
+            "epsilon": 0.1,
+            "settings": {
+                "critic_hidden": [20, 20],
+                "actor_hidden": [20, 20],
+                "reinitialise": True,
+                "hint_to_goal_repeat": 100,
+                "critic_rprop": {"kernel": "compiled"},
+                "actor_rprop": {"epochs": 100, "kernel": "compiled"},
+            },
+        },
+        200,
     ),
     QualityTask(
         "double-cartpole-balance",
         None,  # balancing from near the upright, no goal box: no step response
         None,
         # NFQCA with the slides' exploration on the tanh^2 cost, the setting that met the slides
-        # (bench/configs/nfqca-double-cartpole-tanh2-explore.yaml: 5 of 5 within 200 episodes)
+        # (bench/configs/nfqca-double-cartpole-tanh2-explore.yaml: 5 of 5 within 200 episodes),
+        # its fits through the compiled critic kernel and the batched actor fits
         {
             "task": "double-cartpole-balance-tanh2",
             "learner": "nfqca",
             "iterations_per_episode": 2,
             "epsilon": 0.15,
-            "options": {"reinitialise": True, "exploration_noise": "uniform"},
+            "options": {
+                "reinitialise": True,
+                "exploration_noise": "uniform",
+                "critic_rprop": {"kernel": "compiled"},
+                "actor_rprop": {"epochs": 100, "kernel": "compiled"},
+            },
         },
         200,
     ),
