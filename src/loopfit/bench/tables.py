@@ -96,5 +96,11 @@ def update(doc: str | Path, root: str | Path = ".", check: bool = False) -> bool
 
 
 def documents(folder: str | Path = "docs") -> list[Path]:
-    """The Markdown pages of ``folder`` (and below) that hold generated blocks."""
-    return sorted(p for p in Path(folder).rglob("*.md") if blocks(p.read_text()))
+    """The Markdown pages of ``folder`` (and below) that hold generated blocks, and the
+    README.md beside ``folder`` if it holds some."""
+    folder = Path(folder)
+    pages = sorted(p for p in folder.rglob("*.md") if blocks(p.read_text()))
+    readme = folder.parent / "README.md"
+    if readme.exists() and blocks(readme.read_text()):
+        pages.append(readme)
+    return pages
