@@ -226,18 +226,25 @@ class StackedController(Controller):
         self.counts = np.array(self.sizes, np.int64)
 
     def reset(self, n_episodes: int) -> None:
+        self._reset_counts(n_episodes)
+        for c, s in zip(self.controllers, self.sizes, strict=True):
+            c.reset(s)
+
+    def _reset_counts(self, n_episodes: int) -> None:
+        """Every block back to its full size, for ``n_episodes`` (all blocks) new episodes."""
         if n_episodes != sum(self.sizes):
             raise ValueError(
                 f"this stack runs {sum(self.sizes)} episodes (blocks {self.sizes}), "
                 f"asked for {n_episodes}"
             )
         self.counts = np.array(self.sizes, np.int64)
-        for c, s in zip(self.controllers, self.sizes, strict=True):
-            c.reset(s)
+
+    def _block_masks(self, keep: np.ndarray) -> list[np.ndarray]:
+        """The boolean mask ``keep`` of all rows split into each block's part."""
+        return np.split(np.asarray(keep, bool), np.cumsum(self.counts)[:-1])
 
     def select(self, keep: np.ndarray) -> None:
-        keep = np.asarray(keep, bool)
-        parts = np.split(keep, np.cumsum(self.counts)[:-1])
+        parts = self._block_masks(keep)
         for k, part in enumerate(parts):
             if self.counts[k] > 0:
                 self.controllers[k].select(part)
@@ -295,18 +302,11 @@ class StackedEpsilonGreedy(StackedDiscreteController):
             raise ValueError("stacked epsilon-greedy controllers need discrete greedy ones")
 
     def reset(self, n_episodes: int) -> None:
-        if n_episodes != sum(self.sizes):
-            raise ValueError(
-                f"this stack runs {sum(self.sizes)} episodes (blocks {self.sizes}), "
-                f"asked for {n_episodes}"
-            )
-        self.counts = np.array(self.sizes, np.int64)
+        self._reset_counts(n_episodes)
         self.greedy.reset(n_episodes)
 
     def select(self, keep: np.ndarray) -> None:
-        keep = np.asarray(keep, bool)
-        parts = np.split(keep, np.cumsum(self.counts)[:-1])
-        self.counts = np.array([int(p.sum()) for p in parts], np.int64)
+        self.counts = np.array([int(p.sum()) for p in self._block_masks(keep)], np.int64)
         self.greedy.select(keep)
 
     def act_index(self, observations: np.ndarray) -> np.ndarray:

@@ -66,6 +66,16 @@ class RpropConfig:
                 f"{self.delta_min}, {self.delta0}, {self.delta_max}"
             )
 
+    def optimizer(self, param: torch.nn.Parameter) -> torch.optim.Rprop:
+        """``torch.optim.Rprop`` over ``param`` with these settings (no weight backtracking)."""
+        return torch.optim.Rprop(
+            [param],
+            lr=self.delta0,
+            etas=(self.eta_minus, self.eta_plus),
+            step_sizes=(self.delta_min, self.delta_max),
+            foreach=False,
+        )
+
 
 @dataclass(frozen=True)
 class FitResult:
@@ -110,13 +120,7 @@ class RpropFitter:
         yt = y.T.contiguous()  # (outputs, N)
         param = torch.nn.Parameter(net.theta)  # shares storage with net.theta
         grad = torch.zeros_like(net.theta)
-        optimizer = torch.optim.Rprop(
-            [param],
-            lr=cfg.delta0,
-            etas=(cfg.eta_minus, cfg.eta_plus),
-            step_sizes=(cfg.delta_min, cfg.delta_max),
-            foreach=False,
-        )
+        optimizer = cfg.optimizer(param)
         activations = spec.activations()
         weights = net.layers(param.data)
         grads = net.layers(grad)

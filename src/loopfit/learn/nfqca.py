@@ -595,13 +595,7 @@ def fit_actors(
     sizes = first.actor_spec.topology
     activations = first.actor_spec.activations()
     param = torch.nn.Parameter(torch.stack([learner.actor.theta for learner in learners]))
-    optimizer = torch.optim.Rprop(
-        [param],
-        lr=cfg.delta0,
-        etas=(cfg.eta_minus, cfg.eta_plus),
-        step_sizes=(cfg.delta_min, cfg.delta_max),
-        foreach=False,
-    )
+    optimizer = cfg.optimizer(param)
 
     def values_and_excess() -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         h, offset = z_actor, 0
