@@ -452,3 +452,25 @@ def test_nfqca_learns_the_integrator_from_random_episodes():
     # seen for seeds 0-7 (data and networks): learned 0.08-0.13 (0.08-0.14 after 10 or 20
     # iterations), zero 0.505, random 0.50-0.53; an actor that maximises Q instead: 1.2
     assert learned < 0.4 * zero and learned < 0.4 * random
+
+
+def test_an_empty_actor_trunk_is_a_saturated_linear_state_feedback():
+    """actor_hidden=() gives pi(o) = tanh(W o + b) in the input bounds; its fit, alone and
+    batched, lowers the critic's value like the trunk's."""
+    task = integrator_task()
+    config = NFQCAConfig(actor_hidden=(), actor_rprop=RpropConfig(epochs=30))
+    learner = NFQCA(task, config, seed=0)
+    assert learner.actor.spec.topology == (1, 1)
+    rng = np.random.default_rng(0)
+    x, u = rng.uniform(-1, 1, (400, 1)), rng.uniform(-U_MAX, U_MAX, (400, 1))
+    inputs = np.concatenate([x, u], 1)
+    targets = 0.1 + 0.2 * (x[:, 0] + u[:, 0]) ** 2  # a bowl with its bottom at u = -x
+    learner.critic.set_input_scaling(inputs.mean(0), inputs.std(0))
+    RpropFitter(RpropConfig(epochs=300)).fit(learner.critic, inputs, targets)
+    twin = copy.deepcopy(learner)
+    result = learner.fit_actor(x)
+    assert result.final_value < result.initial_value - 0.01
+    [together] = fit_actors([twin], [x])
+    assert together.final_value == pytest.approx(result.final_value, abs=1e-4)
+    policy = learner.policy(np.array([[-0.8], [0.0], [0.8]]))[:, 0]
+    assert policy[0] > policy[1] > policy[2]  # monotone: a linear law through a tanh

@@ -85,3 +85,15 @@ def test_a_quantised_integral_controller_reaches_every_test_set_point():
         task, ctrl, task.test_start_states(50), task.test_cycles, record_transitions=False
     )
     assert out.stats.ended_in_goal.all()
+
+
+@pytest.mark.parametrize("name", ["dcmotor-speed", "dcmotor-speed-tracking"])
+def test_the_tanh2_variants_cost_the_error_inside_the_goal_and_are_judged_on_the_task(name):
+    base, smooth = make_task(name), make_task(f"{name}-tanh2")
+    assert smooth.judged_on == name and smooth.plant.params == base.plant.params
+    np.testing.assert_array_equal(smooth.test_start_states(20), base.test_start_states(20))
+    x = base.test_start_states(3).copy()
+    x[:, 2] = [0.0, 0.01, 0.5]  # E on the set-point, inside the 0.02 rad/s goal, outside
+    u = np.zeros((3, 1))
+    cost = smooth.immediate_cost(x, u, x)
+    assert cost[0] == pytest.approx(0.0) and 0.0 < cost[1] < 0.01 < cost[2] <= 0.02

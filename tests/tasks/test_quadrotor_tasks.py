@@ -181,3 +181,15 @@ def test_delta_precise_cost_is_two_tanh2_scales_plus_an_l1_increment_penalty():
         AbsoluteInputCost((-1.0,))
     with pytest.raises(ValueError, match="1 weight"):
         AbsoluteInputCost((1.0,))(starts, np.zeros((3, 2)), starts, None)
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "quadrotor-altitude-delta",
+        "quadrotor-altitude-delta-tanh2",
+        "quadrotor-altitude-delta-precise",
+    ],
+)
+def test_the_increment_tasks_are_judged_on_the_altitude_task(name):
+    assert make_task(name).judged_on == "quadrotor-altitude"

@@ -19,20 +19,25 @@ def eval_command(
     run_dir: Annotated[Path, typer.Argument(help="a run directory written by `loopfit learn`")],
     which: Annotated[str, typer.Option(help="best or latest network")] = "best",
 ) -> None:
-    """Evaluate a run's policy on its task's test set, beside the designed controllers."""
+    """Evaluate a run's policy on its task's test set, beside the designed controllers (a run
+    learned on a variant of a task, ``Task.judged_on``, on that task)."""
     single_thread()
     run = RunDirectory(run_dir)
     if not run.config.exists():
         fail(f"{run_dir} is not a run directory (no config.yaml)")
+    config = LearnConfig.load(run.config)
+    learned_on = make_task(config.task)
+    # a policy learned on a variant (another cost, the input driven by increments) is judged
+    # on the task the variant names, beside that task's designed controllers
+    task = learned_on if learned_on.judged_on is None else make_task(learned_on.judged_on)
     try:
-        learned = run.load_controller(which)
+        learned = run.load_controller(which, task)
     except (FileNotFoundError, ValueError) as e:
         fail(str(e))
-    config = LearnConfig.load(run.config)
-    task = make_task(config.task)
-    table = Table(
-        title=f"{task.name}: {task.n_test_starts} test starts x {task.test_cycles} cycles"
-    )
+    title = f"{task.name}: {task.n_test_starts} test starts x {task.test_cycles} cycles"
+    if task is not learned_on:
+        title += f" (learned on {learned_on.name})"
+    table = Table(title=title)
     for col in ("controller", "success", "failures", "ended in goal", "mean cycles outside goal"):
         table.add_column(col)
     for label, controller in {

@@ -55,7 +55,9 @@ class NFQCAConfig:
 
     critic_hidden, actor_hidden
         Hidden layer sizes of Q(o, a) and pi(o); (20, 20) each. (The slides use a 5-15-20-1
-        critic and a 4-15-1 actor on the maglev.)
+        critic and a 4-15-1 actor on the maglev.) An empty ``actor_hidden`` makes the actor
+        a saturated linear state feedback, pi(o) = tanh(W o + b) scaled to the input bounds
+        (the structure of a saturated LQR, its gains chosen by the critic).
     hidden_activation
         Activation of the hidden units of both networks (sigmoid, as in NFQ).
     critic_rprop, actor_rprop
@@ -121,12 +123,12 @@ class NFQCAConfig:
     reinitialise: bool = False
 
     def __post_init__(self) -> None:
-        for label in ("critic_hidden", "actor_hidden"):
+        for label, least in (("critic_hidden", 1), ("actor_hidden", 0)):
             sizes = tuple(getattr(self, label))
-            if not sizes or not all(_is_int(h) and h >= 1 for h in sizes):
+            if len(sizes) < least or not all(_is_int(h) and h >= 1 for h in sizes):
                 raise ValueError(
-                    f"{label} must be a non-empty sequence of integers >= 1, "
-                    f"got {getattr(self, label)!r}"
+                    f"{label} must be a {'non-empty ' if least else ''}sequence of integers "
+                    f">= 1, got {getattr(self, label)!r}"
                 )
             object.__setattr__(self, label, tuple(int(h) for h in sizes))
         if self.hidden_activation not in get_args(Activation):

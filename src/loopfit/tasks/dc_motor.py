@@ -9,7 +9,7 @@ import numpy as np
 
 from loopfit.plants.dc_motor import DCMotor
 from loopfit.tasks.base import Task
-from loopfit.tasks.costs import MinimumTimeCost
+from loopfit.tasks.costs import MinimumTimeCost, SumCost, Tanh2Cost
 from loopfit.tasks.noise import GaussianNoise
 from loopfit.tasks.profile import PIDChannel, PIDPreset, PIDStructure, TaskProfile
 from loopfit.tasks.regions import Box
@@ -180,3 +180,32 @@ def dcmotor_speed_tracking() -> Task:
         # grid did better than about 70 %
         profile=replace(PROFILE, pid=SPEED_PI),
     )
+
+
+SMOOTH_COST = SumCost((MinimumTimeCost(0.01), Tanh2Cost(index=2, mu=TOLERANCE_RAD_S, scale=0.01)))
+"""The cost of the ``-tanh2`` variants: the minimum-time cost plus the tanh^2 term of
+Riedmiller, Neural RL for Control (lecture slides) on the speed error E, reaching 95 % of 0.01
+at the tolerance: inside the goal, where the minimum-time cost is flat, it still pulls E to 0."""
+
+
+def _smooth(task: Task) -> Task:
+    return replace(
+        task,
+        name=f"{task.name}-tanh2",
+        description=f"{task.description}, minimum-time + tanh^2 cost on E",
+        cost=SMOOTH_COST,
+        judged_on=task.name,
+    )
+
+
+@register_task("dcmotor-speed-tanh2")
+def dcmotor_speed_tanh2() -> Task:
+    """``dcmotor-speed`` with :data:`SMOOTH_COST`, judged on ``dcmotor-speed`` (the same plant,
+    starts, goal and test set)."""
+    return _smooth(dcmotor_speed())
+
+
+@register_task("dcmotor-speed-tracking-tanh2")
+def dcmotor_speed_tracking_tanh2() -> Task:
+    """``dcmotor-speed-tracking`` with :data:`SMOOTH_COST`, judged on ``dcmotor-speed-tracking``."""
+    return _smooth(dcmotor_speed_tracking())

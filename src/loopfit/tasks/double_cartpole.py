@@ -129,6 +129,7 @@ def double_cartpole_balance_tanh2() -> Task:
         name="double-cartpole-balance-tanh2",
         description="keep both poles within 0.25 rad and the cart within 0.3 m, tanh^2 cost",
         cost=Tanh2Cost(index=(0, 2, 4), mu=(0.1, 0.05, 0.05), scale=0.01),
+        judged_on="double-cartpole-balance",
     )
 
 

@@ -347,15 +347,18 @@ def quadrotor_altitude_delta() -> Task:
     0..255 (:func:`loopfit.tasks.integrating.with_integrating_input`); the held pwm joins the
     state and the observation as ``pwm_held`` (why: docs/design-notes.md).
     Training episodes start with the pwm in [111, 131]; the thesis's three test cases start at
-    the hover pwm 121. Cost R1 of the base state (:class:`AltitudeCost`).
+    the hover pwm 121. Cost R1 of the base state (:class:`AltitudeCost`). Its policies (and
+    those of the variants below) are judged on ``quadrotor-altitude`` holding the pwm they
+    choose (:class:`loopfit.control.held_input.HeldInputController`).
     """
 
-    return with_integrating_input(
+    increments = with_integrating_input(
         quadrotor_altitude(),
         PWM_INCREMENTS,
         start_input=(111.0, 131.0),
         name="quadrotor-altitude-delta",
     )
+    return dataclasses.replace(increments, judged_on="quadrotor-altitude")
 
 
 ALTITUDE_TOLERANCE_M = 0.3
