@@ -3,7 +3,7 @@
 # its reasons), and that benchmark's 100 episodes (its five trials succeeded after 46 to 57).
 gamma: 0.98
 iterations_per_episode: 3
-nfq:
+settings:
   reinitialise: true
   hidden: [20, 20]
   q_form: per_action

@@ -11,7 +11,7 @@ task: double-cartpole-balance-tanh2
 learner: nfqca
 iterations_per_episode: 2
 epsilon: 0.15
-options:
+settings:
   reinitialise: true
   exploration_noise: uniform
   critic_rprop: {kernel: compiled}

@@ -6,7 +6,7 @@ learner: nfqca
 gamma: 0.95
 iterations_per_episode: 1
 epsilon: 0.0
-options:
+settings:
   critic_hidden: [15, 20]
   actor_hidden: [15]
   reinitialise: true

@@ -38,12 +38,9 @@ def test_every_quality_task_names_a_task_and_a_state_variable_of_it():
         task = make_task(q.task)
         if q.variable is not None:
             assert q.variable in task.plant.state_names, q.task
-    assert [q.task for q in QUALITY_TASKS if q.learned] == [
-        "cartpole-regulator",
-        "double-cartpole-balance",
-        "cstr-temperature",
-        "maglev-regulator",
-    ]
+    assert {"cartpole-regulator", "maglev-regulator", "quadrotor-altitude"} <= {
+        q.task for q in QUALITY_TASKS if q.learned
+    }
     with pytest.raises(KeyError, match="valid: cartpole-regulator"):
         quality_task("nope")
     with pytest.raises(ValueError, match="together"):

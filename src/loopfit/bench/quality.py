@@ -44,12 +44,12 @@ from typing import Any
 
 import numpy as np
 
-from loopfit.bench.scripts import nfq_cstr, nfqca_maglev
 from loopfit.bench.store import COMPACT_DIR, RESULTS_FILE, store_root
 from loopfit.control.base import Controller, stack_controllers
 from loopfit.control.baselines import PID_LABEL, baseline_controllers
 from loopfit.control.presets import pid_preset
 from loopfit.experiment import RunDirectory
+from loopfit.experiment.recommended import recommendation
 from loopfit.loop import Trajectories, run_episodes
 from loopfit.metrics import (
     Evaluation,
@@ -129,71 +129,28 @@ class QualityTask:
         return str(overrides.pop("task", self.task)), overrides
 
 
+def _recommended(task: str, variable: str | None, target: float | None) -> QualityTask:
+    """The quality task of ``task`` learned with its recommended setting, where it has one."""
+    found = recommendation(task)
+    if found is None:
+        return QualityTask(task, variable, target)
+    return QualityTask(task, variable, target, found.setting, found.episodes)
+
+
 QUALITY_TASKS: tuple[QualityTask, ...] = (
-    QualityTask(
-        "cartpole-regulator",
-        "x",
-        0.0,
-        # NFQCA through force increments with a smooth cost (cartpole-regulator-smooth), the
-        # setting of the pilots in docs/notebook.md (4 of 4 pilot seeds succeed)
-        {
-            "task": "cartpole-regulator-smooth",
-            "learner": "nfqca",
-            "iterations_per_episode": 1,
-            "epsilon": 0.1,
-            "settings": {
-                "critic_hidden": [20, 20],
-                "actor_hidden": [20, 20],
-                "reinitialise": True,
-                "hint_to_goal_repeat": 100,
-                "critic_rprop": {"kernel": "compiled"},
-                "actor_rprop": {"epochs": 100, "kernel": "compiled"},
-            },
-        },
-        200,
-    ),
-    QualityTask(
-        "double-cartpole-balance",
-        None,  # balancing from near the upright, no goal box: no step response
-        None,
-        # NFQCA with the slides' exploration on the tanh^2 cost, the setting that met the slides
-        # (bench/configs/nfqca-double-cartpole-tanh2-explore.yaml: 5 of 5 within 200 episodes),
-        # its fits through the compiled critic kernel and the batched actor fits
-        {
-            "task": "double-cartpole-balance-tanh2",
-            "learner": "nfqca",
-            "iterations_per_episode": 2,
-            "epsilon": 0.15,
-            "options": {
-                "reinitialise": True,
-                "exploration_noise": "uniform",
-                "critic_rprop": {"kernel": "compiled"},
-                "actor_rprop": {"epochs": 100, "kernel": "compiled"},
-            },
-        },
-        200,
-    ),
-    QualityTask(
-        "cstr-temperature",
-        "x2",  # the reactor temperature, to the goal band's centre (the steady state)
-        None,
-        nfq_cstr.SETTING,  # the recorded CSTR setting
-        100,
-    ),
-    QualityTask(
-        "maglev-regulator",
-        "e",
-        0.0,
-        nfqca_maglev.SETTING,  # the recorded maglev setting (the lecture slides' networks)
-        100,
-    ),
-    QualityTask("dcmotor-speed", "E", 0.0),
-    QualityTask("dcmotor-speed-tracking", "E", 0.0),
-    QualityTask("quadrotor-altitude", "z_err", 0.0),
-    QualityTask("aircraft-pitch", "theta", 0.2),
-    QualityTask("bus-suspension", "y1", 0.0),
-    QualityTask("underwater-vehicle", "v", 4.0),
-    QualityTask("mobile-robot-positioning", "e", 0.0),
+    _recommended("cartpole-regulator", "x", 0.0),
+    # balancing from near the upright, no goal box: no step response
+    _recommended("double-cartpole-balance", None, None),
+    # the reactor temperature, to the goal band's centre (the steady state)
+    _recommended("cstr-temperature", "x2", None),
+    _recommended("maglev-regulator", "e", 0.0),
+    _recommended("dcmotor-speed", "E", 0.0),
+    _recommended("dcmotor-speed-tracking", "E", 0.0),
+    _recommended("quadrotor-altitude", "z_err", 0.0),
+    _recommended("aircraft-pitch", "theta", 0.2),
+    _recommended("bus-suspension", "y1", 0.0),
+    _recommended("underwater-vehicle", "v", 4.0),
+    _recommended("mobile-robot-positioning", "e", 0.0),
 )
 """The tasks of the quality table, in its order."""
 

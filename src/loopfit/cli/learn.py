@@ -25,6 +25,7 @@ from loopfit.cli.report import report_or_fail, trajectory_plot, write_plots
 from loopfit.experiment import LearnConfig, learn, learn_many, learn_offline
 from loopfit.experiment.config import merged_settings, upgraded
 from loopfit.experiment.lockstep import seeds_summary
+from loopfit.experiment.recommended import RECOMMENDATIONS, Recommendation, recommendation
 from loopfit.experiment.rundir import atomic_write_text
 from loopfit.experiment.verdict import versus_designed
 from loopfit.progress import default_columns, progress_display
@@ -195,6 +196,43 @@ def learn_settings(file_settings: dict, given: dict[str, Any], options: dict) ->
     return settings
 
 
+def names_a_setting(given: dict[str, Any], options: list[str]) -> bool:
+    """Whether the command names a learner or a learner setting of its own (``--learner``, a
+    flag into the learner's settings such as ``--hidden``, or ``--set``)."""
+    if options or given.get("learner") is not None:
+        return True
+    return any(given.get(s.name) is not None for s in SHORTHANDS if s.path.startswith("settings."))
+
+
+def chosen_recommendation(
+    task: str,
+    recommended: bool | None,
+    *,
+    config_file: Path | None,
+    data: Path | None,
+    given: dict[str, Any],
+    options: list[str],
+) -> Recommendation | None:
+    """The recommendation that ``loopfit learn TASK`` starts from, ``None`` for none.
+
+    ``recommended`` True takes it (flags and ``--set`` then change it), False never; ``None``
+    (neither flag) takes it when the command names no setting of its own: no ``--config``, no
+    ``--data``, no learner or learner setting (:func:`names_a_setting`).
+    """
+    found = recommendation(task)
+    if recommended is None:
+        own = config_file is not None or data is not None or names_a_setting(given, options)
+        return None if own else found
+    if not recommended:
+        return None
+    if config_file is not None:
+        fail("give either --config or --recommended, not both")
+    if found is None:
+        having = ", ".join(r.task for r in RECOMMENDATIONS)
+        fail(f"--recommended: task {task!r} has no recommended setting; tasks with one: {having}")
+    return found
+
+
 def _learn_command(
     task: Annotated[str, typer.Argument(help="registered task, see `loopfit tasks`")],
     out: Annotated[Path | None, typer.Option(help="run directory (default runs/<task>)")] = None,
@@ -253,16 +291,38 @@ def _learn_command(
             "<out>/seed-<k> each, and <out>/seeds.json over them"
         ),
     ] = None,
+    recommended: Annotated[
+        bool | None,
+        typer.Option(
+            "--recommended/--no-recommended",
+            help="start from the task's recommended setting, the one of the quality table "
+            "(default: when no --config, --data, --learner, learner flag or --set is given); "
+            "--no-recommended: the learner's own defaults, as the papers",
+            show_default=False,
+        ),
+    ] = None,
     **given: Any,
 ) -> None:
     """Learn a controller for TASK with a batch learner and iterative collection (or offline)."""
     single_thread()
-    task_obj = task_named(task)
+    task_named(task)
     out = out or Path("runs") / task
-    file_settings = {} if config_file is None else _read_config_file(config_file, task)
+    chosen = chosen_recommendation(
+        task, recommended, config_file=config_file, data=data, given=given, options=option or []
+    )
+    if chosen is not None:
+        file_settings, learn_task = chosen.overrides(), chosen.learn_task
+        console.print(
+            f"setting: recommended for {task}: {chosen.summary} "
+            "(--no-recommended: the learner's defaults)"
+        )
+    else:
+        learn_task = task
+        file_settings = {} if config_file is None else _read_config_file(config_file, task)
+    task_obj = task_named(learn_task)
     settings = learn_settings(file_settings, given, parse_settings(option or []))
     try:
-        config = LearnConfig.from_dict({**settings, "task": task})
+        config = LearnConfig.from_dict({**settings, "task": learn_task})
     except (TypeError, ValueError) as e:
         fail(str(e))
     if data is None and (select != "test" or candidates is not None):
