@@ -19,8 +19,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/loopfit learn cartpole-regulator --episodes 150 --seed 0 --reinit --set rprop.kernel=compiled \
-		--out runs/demo --force
+	$(BIN)/loopfit learn cartpole-regulator --seed 0 --out runs/demo --force
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

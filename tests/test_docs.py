@@ -43,27 +43,32 @@ def test_benchmark_tables_match_the_stored_results():
     assert not stale, f"stale tables in {stale}: run loopfit bench report"
 
 
-def test_the_readme_demo_figures_are_the_recorded_lockstep_trial_of_seed_0():
-    """`make demo` learns seed 0 with the Table 3 setting and the compiled kernel: the trial of
-    seed 0 of the recorded lockstep run is that same run, so its first success is the README's."""
+def test_the_readme_demo_figures_are_the_recorded_demo_run():
+    """`make demo` learns the regulator with its recommended setting (the command names no
+    setting of its own); bench/results/demo.json holds that run's summary, and the README
+    quotes its figures."""
     import json
     import re
 
-    root = ROOT
+    from loopfit.cli.learn import SHORTHANDS
+    from loopfit.experiment.recommended import recommendation
+
     demo = next(
-        line for line in (root / "Makefile").read_text().splitlines() if "loopfit learn" in line
+        line for line in (ROOT / "Makefile").read_text().splitlines() if "loopfit learn" in line
     )
-    assert "cartpole-regulator" in demo and "--seed 0" in demo and "--reinit" in demo
-    assert "--set rprop.kernel=compiled" in demo
-    episodes = int(re.search(r"--episodes (\d+)", demo).group(1))
-    results = json.loads((root / "bench/results/nfq-cartpole-regulator-lockstep.json").read_text())
-    assert results["overrides"] == {
-        "gamma": 0.98,
-        "iterations_per_episode": 3,
-        "nfq": {"reinitialise": True, "rprop": {"kernel": "compiled"}},
-    }
-    [trial] = [t for t in results["per_trial"] if t["seed"] == 0]
-    first = trial["summary"]["first_success"]["episode"]
-    assert first <= episodes
-    readme = (root / "README.md").read_text()
-    assert f"first successful policy after {first} episodes" in readme
+    assert "cartpole-regulator" in demo
+    own = [
+        f"--{s.flag}" for s in SHORTHANDS if s.path.startswith("settings.") or s.flag == "learner"
+    ]
+    assert not [flag for flag in [*own, "--set", "--config", "--no-recommended"] if flag in demo]
+    seed = int(re.search(r"--seed (\d+)", demo).group(1))
+    recorded = json.loads((ROOT / "bench/results/demo.json").read_text())
+    r = recommendation("cartpole-regulator")
+    summary = recorded["summary"]
+    assert summary["task"] == r.learn_task and summary["seed"] == seed
+    assert summary["episodes"] == r.episodes
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    first, best = summary["first_success"], summary["best"]
+    assert f"first successful policy after {first['episode']} episodes" in readme
+    assert f"best after {best['episode']} episodes" in readme
+    assert recorded["verdict"] in readme
