@@ -11,4 +11,4 @@ settings:
   reinitialise: true
   hidden: [20, 20]
   rprop: {kernel: compiled}
-episodes: 100
+episodes: 60

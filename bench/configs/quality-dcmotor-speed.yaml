@@ -6,7 +6,8 @@
 # (demonstrations near the set-point), 2 iterations per episode, 10 % random actions, 20-20
 # state-action network, fresh weights every fit, the compiled Rprop kernel. Judged on
 # dcmotor-speed. Chosen on pilot seeds 100-101 (docs/notebook.md): without the PI's episodes NFQ
-# and NFQCA leave the goal in 250 to 300 of 300 cycles after 80 episodes.
+# and NFQCA leave the goal in 250 to 300 of 300 cycles after 80 episodes; with them the best
+# policies of episodes 40 to 64 leave it in 38 to 50 cycles (60 episodes: the time the table had).
 task: dcmotor-speed-tanh2
 gamma: 0.98
 iterations_per_episode: 2
@@ -17,4 +18,4 @@ settings:
   reinitialise: true
   hidden: [20, 20]
   rprop: {kernel: compiled}
-episodes: 100
+episodes: 60

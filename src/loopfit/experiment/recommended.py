@@ -171,14 +171,14 @@ RECOMMENDATIONS: tuple[Recommendation, ...] = (
     Recommendation(
         "dcmotor-speed",
         _dc_motor_nfq("dcmotor-speed"),
-        100,
+        60,
         "NFQ on the voltage steps with a tanh^2 term on the speed error, its first 20 "
         "episodes run by the GA-tuned PI (dcmotor-speed-tanh2)",
     ),
     Recommendation(
         "dcmotor-speed-tracking",
         _dc_motor_nfq("dcmotor-speed-tracking"),
-        100,
+        60,
         "NFQ on the voltage steps with a tanh^2 term on the speed error, its first 20 "
         "episodes run by the GA-tuned PI (dcmotor-speed-tracking-tanh2)",
     ),
@@ -188,6 +188,12 @@ RECOMMENDATIONS: tuple[Recommendation, ...] = (
         120,
         "NFQCA (critic and actor 20-20) with hint-to-goal, its first 20 episodes flown by the "
         "LQR",
+    ),
+    Recommendation(
+        "bus-suspension",
+        {**_NFQCA_HINTED, "prior": "lqr", "prior_episodes": 20},
+        60,
+        "NFQCA (critic and actor 20-20) with hint-to-goal, its first 20 episodes run by the LQR",
     ),
     Recommendation(
         "underwater-vehicle",
