@@ -186,8 +186,7 @@ RECOMMENDATIONS: tuple[Recommendation, ...] = (
         "aircraft-pitch",
         {**_NFQCA_HINTED, "prior": "lqr", "prior_episodes": 20},
         120,
-        "NFQCA (critic and actor 20-20) with hint-to-goal, its first 20 episodes flown by the "
-        "LQR",
+        "NFQCA (critic and actor 20-20) with hint-to-goal, its first 20 episodes flown by the LQR",
     ),
     Recommendation(
         "bus-suspension",
