@@ -89,3 +89,11 @@ def test_task_matches_rele_and_random_rollout_is_finite():
     # Full thrust reaches the goal from rest.
     hold = run_episodes(task, ConstantController(30.0), np.zeros((1, 1)), 200)
     assert hold.stats.touched_goal[0]
+
+
+def test_the_tanh2_variant_costs_the_speed_error_inside_the_goal():
+    base, smooth = make_task("underwater-vehicle"), make_task("underwater-vehicle-tanh2")
+    assert smooth.judged_on == "underwater-vehicle" and smooth.goal == base.goal
+    v = np.array([[4.0], [4.2], [2.0]])  # on the set-point, inside the goal, outside
+    cost = smooth.immediate_cost(v, np.zeros((3, 1)), v)
+    assert cost[0] == 0.0 and 0.0 < cost[1] < 0.01 < cost[2] <= 0.02

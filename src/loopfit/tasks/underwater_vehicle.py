@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from loopfit.plants.underwater_vehicle import UnderwaterVehicle
 from loopfit.tasks.base import Task
-from loopfit.tasks.costs import MinimumTimeCost
+from loopfit.tasks.costs import MinimumTimeCost, SumCost, Tanh2Cost
 from loopfit.tasks.profile import PIDChannel, PIDPreset, PIDStructure, TaskProfile
 from loopfit.tasks.regions import Box
 from loopfit.tasks.registry import register_task
@@ -71,4 +73,26 @@ def underwater_vehicle() -> Task:
             main_parameter="mass_base_kg",
             observation_ranges=(10.0,),  # v over the starts, ReLe's velocityRange [-5, 5] m/s
         ),
+    )
+
+
+@register_task("underwater-vehicle-tanh2")
+def underwater_vehicle_tanh2() -> Task:
+    """``underwater-vehicle`` with a tanh^2 term on the speed error beside the minimum-time cost.
+
+    c = 0.01 outside the goal + 0.01 tanh^2(abs(v - 4) w), w set so that the term reaches 95 %
+    of 0.01 at the 0.3 m/s tolerance (Riedmiller, Neural RL for Control (lecture slides)): inside
+    the goal, where the minimum-time cost is flat, it still pulls v to the set-point. Judged on
+    ``underwater-vehicle`` (the same plant, starts, goal and test set).
+    """
+    task = underwater_vehicle()
+    cost = SumCost(
+        (task.cost, Tanh2Cost(index=0, mu=TOLERANCE_M_S, scale=0.01, target=SET_POINT_M_S))
+    )
+    return dataclasses.replace(
+        task,
+        name="underwater-vehicle-tanh2",
+        description=f"{task.description}, minimum-time + tanh^2 cost on v",
+        cost=cost,
+        judged_on="underwater-vehicle",
     )
