@@ -196,9 +196,10 @@ RECOMMENDATIONS: tuple[Recommendation, ...] = (
     ),
     Recommendation(
         "underwater-vehicle",
-        _NFQCA_HINTED,
+        {"task": "underwater-vehicle-tanh2", **_NFQCA_HINTED},
         40,
-        "NFQCA (critic and actor 20-20) with hint-to-goal, Gaussian exploration 10 %",
+        "NFQCA (critic and actor 20-20) with hint-to-goal on a tanh^2 speed cost "
+        "(underwater-vehicle-tanh2)",
     ),
     Recommendation(
         "mobile-robot-positioning",
