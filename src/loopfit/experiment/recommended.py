@@ -85,26 +85,15 @@ _NFQCA_HINTED = {
         **_COMPILED_NFQCA,
     },
 }
-"""NFQCA with the cart-pole's networks and hint-to-goal (x100, the task's hint states), 10 %
-Gaussian exploration: without hint-to-goal the minimum-time critic of a task without terminal
+"""NFQCA with critic and actor 20-20, fresh critic weights every iteration, hint-to-goal (x100,
+the task's hint states), 10 % Gaussian exploration, one iteration per episode (the cart-pole
+regulator's pilots): without hint-to-goal the minimum-time critic of a task without terminal
 goal states drifts and no policy reaches the goal (docs/notebook.md)."""
 
 RECOMMENDATIONS: tuple[Recommendation, ...] = (
     Recommendation(
         "cartpole-regulator",
-        {
-            "task": "cartpole-regulator-smooth",
-            "learner": "nfqca",
-            "iterations_per_episode": 1,
-            "epsilon": 0.1,
-            "settings": {
-                "critic_hidden": [20, 20],
-                "actor_hidden": [20, 20],
-                "reinitialise": True,
-                "hint_to_goal_repeat": 100,
-                **_COMPILED_NFQCA,
-            },
-        },
+        {"task": "cartpole-regulator-smooth", **_NFQCA_HINTED},
         200,
         "NFQCA through force increments of at most 2 N per cycle on a smooth cost "
         "(cartpole-regulator-smooth)",
