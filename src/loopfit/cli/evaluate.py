@@ -12,7 +12,7 @@ from loopfit.cli.common import console, fail, single_thread
 from loopfit.control.baselines import baseline_controllers
 from loopfit.experiment import LearnConfig, RunDirectory
 from loopfit.metrics import evaluate
-from loopfit.tasks import make_task
+from loopfit.tasks import judging_task, make_task
 
 
 def eval_command(
@@ -29,7 +29,7 @@ def eval_command(
     learned_on = make_task(config.task)
     # a policy learned on a variant (another cost, the input driven by increments) is judged
     # on the task the variant names, beside that task's designed controllers
-    task = learned_on if learned_on.judged_on is None else make_task(learned_on.judged_on)
+    task = judging_task(learned_on)
     try:
         learned = run.load_controller(which, task)
     except (FileNotFoundError, ValueError) as e:

@@ -22,7 +22,7 @@ from loopfit.experiment.config import LearnConfig
 from loopfit.experiment.rundir import RunDirectory
 from loopfit.loop import Trajectories
 from loopfit.metrics import smaller, total_variation
-from loopfit.tasks import make_task
+from loopfit.tasks import judging_task
 
 
 @dataclass(frozen=True)
@@ -121,7 +121,7 @@ def versus_designed(run_dir: str | Path, starts: int = 100, cycles: int = 1000) 
     run = RunDirectory(run_dir)
     config = LearnConfig.load(run.config)
     task = config.make_task()
-    judge = task if task.judged_on is None else make_task(task.judged_on)
+    judge = judging_task(task)
     designed = baseline_controllers(judge)
     if not designed:
         return None

@@ -31,7 +31,7 @@ from loopfit.report.plots import (
     plot_transitions,
     plot_value_map,
 )
-from loopfit.tasks import make_task
+from loopfit.tasks import judging_task
 
 REPORT_STARTS = 100
 """Test starts the report's statistics table and trajectories run (the first of the test set):
@@ -114,7 +114,7 @@ def write_run_report(
 
     page.heading("Test statistics beside the designed controllers")
     controllers = {}
-    judge = task if task.judged_on is None else make_task(task.judged_on)
+    judge = judging_task(task)
     if judge is not task:
         page.paragraph(
             f"Learned on {task.name}, judged on {judge.name}: its test starts and designed "

@@ -17,7 +17,13 @@ from loopfit.tasks.noise import GaussianNoise, NoiseSum, UniformNoise
 from loopfit.tasks.picture import has_picture, render_frame
 from loopfit.tasks.profile import LQRWeights, PIDPreset, PIDStructure, TaskProfile
 from loopfit.tasks.regions import Box
-from loopfit.tasks.registry import discover_tasks, make_task, register_task, task_names
+from loopfit.tasks.registry import (
+    discover_tasks,
+    judging_task,
+    make_task,
+    register_task,
+    task_names,
+)
 from loopfit.tasks.robustness import (
     DelayPlant,
     observation_ranges,
@@ -54,6 +60,7 @@ __all__ = [
     "UniformNoise",
     "env_id",
     "has_picture",
+    "judging_task",
     "make_task",
     "observation_ranges",
     "register_envs",

@@ -42,6 +42,12 @@ def make_task(name: str) -> Task:
     return factory()
 
 
+def judging_task(task: Task) -> Task:
+    """The task ``task``'s policies are judged on: the registered task it names as
+    ``judged_on`` (a variant's base task), else ``task`` itself."""
+    return task if task.judged_on is None else make_task(task.judged_on)
+
+
 def discover_tasks() -> None:
     """Import every module of ``loopfit.tasks``, so that each family's factories register."""
     package = __name__.rpartition(".")[0]
