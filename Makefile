@@ -21,8 +21,9 @@ $(STAMP): $(BIN)/python pyproject.toml
 demo: $(STAMP)
 	$(BIN)/loopfit learn cartpole-regulator --seed 0 --out runs/demo --force
 
+# Two worker processes: the suite's time on the 2-core CI machine halves (pytest-xdist).
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n 2
 
 lint: $(STAMP)
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .
