@@ -250,6 +250,30 @@ def test_the_action_penalty_pulls_the_inputs_towards_the_centre_of_the_box():
     assert np.abs(inputs_after[0.1]).max() < 0.2
 
 
+def test_the_smoothness_penalty_makes_the_actor_less_steep_where_the_critic_switches():
+    """A critic whose best input flips from -U to +U at x = 0 makes the unpenalised actor a
+    steep switch there; the smoothness term (CAPS) spreads the switch over a wider band."""
+    task = integrator_task()
+    rng = np.random.default_rng(0)
+    x, u = rng.uniform(-1, 1, (400, 1)), rng.uniform(-U_MAX, U_MAX, (400, 1))
+    inputs = np.concatenate([x, u], 1)
+    targets = 0.5 - 0.05 * u[:, 0] * np.tanh(20 * x[:, 0])
+    grid = np.linspace(-1, 1, 201)[:, None]
+    steepest = {}
+    for penalty in (0.0, 0.1):
+        config = NFQCAConfig(
+            actor_rprop=RpropConfig(epochs=200), smoothness_penalty=penalty, smoothness_std=0.3
+        )
+        learner = NFQCA(task, config, seed=0)
+        learner.critic.set_input_scaling(inputs.mean(0), inputs.std(0))
+        RpropFitter(RpropConfig(epochs=300)).fit(learner.critic, inputs, targets)
+        learner.fit_actor(x)
+        policy = learner.policy(grid)[:, 0]
+        assert policy[0] < -0.9 * U_MAX and policy[-1] > 0.9 * U_MAX  # both follow the critic
+        steepest[penalty] = np.abs(np.diff(policy)).max() / (grid[1, 0] - grid[0, 0])
+    assert steepest[0.1] < 0.5 * steepest[0.0]
+
+
 def test_the_saturation_penalty_keeps_the_actor_out_of_deep_saturation():
     task = integrator_task()
     config = NFQCAConfig(actor_rprop=RpropConfig(epochs=100), init_range=3.0)
@@ -378,6 +402,8 @@ def test_loading_mismatched_networks_is_refused():
         ({"init_range": float("nan")}, "init_range"),
         ({"saturation_penalty": -1.0}, "saturation_penalty"),
         ({"action_penalty": -0.1}, "action_penalty"),
+        ({"smoothness_penalty": float("inf")}, "smoothness_penalty"),
+        ({"smoothness_std": 0.0}, "smoothness_std"),
         ({"saturation_limit": 1.0}, "saturation_limit"),
         ({"exploration": -0.5}, "exploration"),
     ],

@@ -90,6 +90,13 @@ class NFQCAConfig:
         known, noise-free pull towards the centre (behind an integrating input: towards no
         change of the input) where the critic is too flat to tell the actions apart; 0, the
         default, turns it off. loopfit's addition, not in Hafner & Riedmiller 2011.
+    smoothness_penalty, smoothness_std
+        The actor's loss gains ``smoothness_penalty * mean(|y(z) - y(z + e)|^2)`` with e drawn
+        from N(0, smoothness_std^2) per observation and fit, in the actor's normalised input
+        units (standard deviations of the fitted observations): the spatial smoothness term of
+        CAPS (Mysore, Mabsout, Mancuso & Saenko 2021, "Regularizing action policies for smooth
+        control with reinforcement learning", ICRA, eq. 4), which keeps the actor from growing
+        steep where the critic's fit errors would make it switch; 0, the default, turns it off.
     exploration
         Default exploration of :meth:`NFQCA.exploring_controller`: the Gaussian noise's
         standard deviation as a fraction of the input half-range (high - low) / 2, or the
@@ -118,6 +125,8 @@ class NFQCAConfig:
     saturation_penalty: float = 0.1
     saturation_limit: float = 0.99
     action_penalty: float = 0.0
+    smoothness_penalty: float = 0.0
+    smoothness_std: float = 0.05
     exploration: float = 0.1
     exploration_noise: str = "gaussian"
     reinitialise: bool = False
@@ -158,6 +167,16 @@ class NFQCAConfig:
         if not (np.isfinite(self.action_penalty) and self.action_penalty >= 0):
             raise ValueError(
                 f"action_penalty must be a number >= 0 (0: off), got {self.action_penalty!r}"
+            )
+        if not (np.isfinite(self.smoothness_penalty) and self.smoothness_penalty >= 0):
+            raise ValueError(
+                f"smoothness_penalty must be a number >= 0 (0: off), "
+                f"got {self.smoothness_penalty!r}"
+            )
+        if not (np.isfinite(self.smoothness_std) and self.smoothness_std > 0):
+            raise ValueError(
+                f"smoothness_std must be a positive number (in standard deviations of the "
+                f"observations), got {self.smoothness_std!r}"
             )
         if not 0 < self.saturation_limit < 1:
             raise ValueError(
@@ -430,9 +449,9 @@ class NFQCA(BatchLearner):
         Full-batch Rprop (``config.actor_rprop``, CLS^2 settings, ``torch.optim.Rprop`` without
         weight backtracking) on the actor's flat parameters; the gradient is backpropagated
         through the frozen critic's action input. The actor's input scaling is first set from
-        ``observations`` (keeping its function). The loss adds the saturation penalty (see
-        :class:`NFQCAConfig`) and, with ``weight_decay``, weight_decay / 2 |w|^2. The fit is
-        :func:`fit_actors` of this learner alone.
+        ``observations`` (keeping its function). The loss adds the saturation, action and
+        smoothness penalties (see :class:`NFQCAConfig`) and, with ``weight_decay``,
+        weight_decay / 2 |w|^2. The fit is :func:`fit_actors` of this learner alone.
         """
         return fit_actors([self], [observations])[0]
 
@@ -576,6 +595,7 @@ def fit_actors(
             )
     cfg, penalty = first.config.actor_rprop, first.config.saturation_penalty
     action_penalty = first.config.action_penalty
+    smoothness = first.config.smoothness_penalty
     z_limit = float(np.arctanh(first.config.saturation_limit))
     K, counts = len(learners), [len(o) for o in observations]
     N = max(counts)
@@ -592,6 +612,13 @@ def fit_actors(
         critics.append(_FrozenCritic(learner.critic, obs_t))
     count = torch.as_tensor(counts, dtype=torch.float32)
     critic = _StackedFrozenCritics(critics, N)
+    z_perturbed = None
+    if smoothness:
+        noise = [
+            torch.randn(N, d, generator=learner.generator) * learner.config.smoothness_std
+            for learner in learners
+        ]
+        z_perturbed = z_actor + torch.stack(noise)
     low = torch.stack([learner._map.low_t for learner in learners])[:, None, :]  # (K, 1, m)
     half = torch.stack([learner._map.half_range_t for learner in learners])[:, None, :]
     sizes = first.actor_spec.topology
@@ -599,8 +626,8 @@ def fit_actors(
     param = torch.nn.Parameter(torch.stack([learner.actor.theta for learner in learners]))
     optimizer = cfg.optimizer(param)
 
-    def values_and_excess() -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        h, offset = z_actor, 0
+    def pre_activations(z: torch.Tensor) -> torch.Tensor:
+        h, offset = z, 0
         for layer, (i, o) in enumerate(zip(sizes[:-1], sizes[1:], strict=True)):
             W = param[:, offset : offset + o * i].view(K, o, i)
             b = param[:, offset + o * i : offset + o * i + o]
@@ -608,6 +635,10 @@ def fit_actors(
             h = torch.baddbmm(b[:, None, :], h, W.transpose(1, 2))
             if layer < len(sizes) - 2:
                 h = _activate(activations[layer], h)
+        return h
+
+    def values_and_excess() -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        h = pre_activations(z_actor)
         y = torch.tanh(h)
         values = (critic(low + (y + 1.0) * half) * mask).sum(1) / count  # (K,)
         excess = torch.relu(h.abs() - z_limit) * mask[:, :, None]
@@ -624,6 +655,9 @@ def fit_actors(
             loss = loss + penalty * excess.square().sum((1, 2)) / (count * m)
         if action_penalty:
             loss = loss + action_penalty * outputs.square().sum((1, 2)) / (count * m)
+        if z_perturbed is not None:
+            moved = (torch.tanh(pre_activations(z_perturbed)) * mask[:, :, None]) - outputs
+            loss = loss + smoothness * moved.square().sum((1, 2)) / (count * m)
         if cfg.weight_decay:
             loss = loss + 0.5 * cfg.weight_decay * param.square().sum(1)
         loss.sum().backward()
@@ -654,6 +688,8 @@ def _actor_fit_form(learner: NFQCA) -> tuple:
         c.saturation_penalty,
         c.saturation_limit,
         c.action_penalty,
+        c.smoothness_penalty,
+        c.smoothness_std,
     )
 
 
