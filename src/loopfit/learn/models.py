@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from loopfit.learn.network import MLP
+from loopfit.learn.network import MLP, safetensors_metadata
 
 
 @dataclass
@@ -41,11 +41,9 @@ class ArrayModel:
 
     @classmethod
     def load(cls, path: str | Path) -> ArrayModel:
-        from safetensors import safe_open
         from safetensors.numpy import load_file
 
-        with safe_open(str(path), framework="numpy") as f:
-            meta = f.metadata() or {}
+        meta = safetensors_metadata(path)
         if "kind" not in meta:
             raise ValueError(f"{path} is not a loopfit array model (no 'kind' in its metadata)")
         return cls(meta["kind"], dict(load_file(str(path))), json.loads(meta.get("settings", "{}")))
@@ -62,12 +60,7 @@ Model = MLP | ArrayModel
 
 def load_model(path: str | Path) -> Model:
     """The MLP or :class:`ArrayModel` stored at ``path`` (told apart by the file's metadata)."""
-    from safetensors import safe_open
-
-    if not Path(path).exists():
-        raise FileNotFoundError(f"no model file at {path}")
-    with safe_open(str(path), framework="numpy") as f:
-        meta = f.metadata() or {}
+    meta = safetensors_metadata(path)
     if "spec" in meta:
         return MLP.load(path)
     if "kind" in meta:

@@ -73,6 +73,20 @@ class MLPSpec:
         return [self.hidden_activation] * len(self.hidden) + [self.output_activation]
 
 
+def safetensors_metadata(path: str | Path) -> dict[str, str]:
+    """The metadata of the safetensors file at ``path``; an error naming the file when it is
+    missing or is not a safetensors file (empty, truncated, another format)."""
+    from safetensors import safe_open
+
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"no model file at {path}")
+    try:
+        with safe_open(str(path), framework="numpy") as f:
+            return f.metadata() or {}
+    except Exception as e:  # safetensors raises its own SafetensorError for a bad header
+        raise ValueError(f"{path} is not a readable safetensors file ({e})") from None
+
+
 class MLP:
     """A fully connected network on normalised inputs; parameters in one flat tensor."""
 
@@ -169,21 +183,43 @@ class MLP:
 
     @classmethod
     def load(cls, path: str | Path) -> MLP:
+        """The network stored at ``path`` by :meth:`save`. A file that is not one, whose spec
+        does not match its parameters, or whose weights or input scaling are not finite is
+        refused with an error naming the file; the spec is checked against the stored
+        parameter count before any network is built from it."""
         from safetensors import safe_open
 
-        with safe_open(str(path), framework="pt") as f:
-            meta = f.metadata() or {}
+        meta = safetensors_metadata(path)
         if "spec" not in meta:
             raise ValueError(f"{path} is not a loopfit network file (no 'spec' in its metadata)")
-        fields = json.loads(meta["spec"])
-        fields["hidden"] = tuple(fields["hidden"])
-        net = cls(MLPSpec(**fields))
+        try:
+            fields = json.loads(meta["spec"])
+            fields["hidden"] = tuple(fields["hidden"])
+            spec = MLPSpec(**fields)
+        except (json.JSONDecodeError, KeyError, TypeError, ValueError) as e:
+            raise ValueError(f"{path}: its network spec is not valid ({e})") from None
+        with safe_open(str(path), framework="pt") as f:
+            missing = {"theta", "input_mean", "input_std"} - set(f.keys())
+            if missing:
+                raise ValueError(f"{path}: the network file lacks {sorted(missing)}")
+            stored = tuple(f.get_slice("theta").get_shape())
+        if stored != (spec.n_parameters,):
+            raise ValueError(
+                f"{path}: the spec {spec.topology} needs {spec.n_parameters} parameters, "
+                f"the file holds {stored}"
+            )
         tensors = load_file(str(path))
-        if tensors["theta"].shape != net.theta.shape:
-            raise ValueError(f"{path}: parameter count does not match the stored spec")
+        scaling = (tensors["input_mean"], tensors["input_std"])
+        if any(t.shape != (spec.inputs,) for t in scaling):
+            raise ValueError(f"{path}: the input scaling does not have {spec.inputs} values")
+        if not all(torch.isfinite(t).all() for t in (tensors["theta"], *scaling)):
+            raise ValueError(f"{path}: the network's weights or scaling hold NaN or inf values")
+        if not (tensors["input_std"] > 0).all():
+            raise ValueError(f"{path}: the network's input scaling has a std <= 0")
+        net = cls(spec)
         net.theta.copy_(tensors["theta"])
-        net.input_mean = tensors["input_mean"].clone()
-        net.input_std = tensors["input_std"].clone()
+        net.input_mean = tensors["input_mean"].clone().to(net.theta.dtype)
+        net.input_std = tensors["input_std"].clone().to(net.theta.dtype)
         return net
 
     def assign(self, other: MLP) -> None:
