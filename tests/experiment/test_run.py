@@ -1,6 +1,7 @@
 """Run directories: what is written, refusing to overwrite, resuming without losing data."""
 
 import csv
+import shutil
 
 import numpy as np
 import pytest
@@ -49,6 +50,7 @@ def test_metrics_hold_the_collapse_share_and_a_resumed_older_file_keeps_its_head
         writer = csv.DictWriter(f, fieldnames=list(old[0]))
         writer.writeheader()
         writer.writerows(old)
+    shutil.rmtree(out / ".journal")  # nor did that version keep a journal of its rounds
     learn(_config(3), out, resume=True)
     with open(path, newline="") as f:
         lines = list(csv.reader(f))

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from loopfit.cli.common import console, fail, single_thread, task_named
+from loopfit.cli.common import OUTPUT_ERRORS, console, fail, single_thread, task_named
 from loopfit.experiment import collect
 
 
@@ -47,7 +47,7 @@ def collect_command(
     out = out or Path("data") / task
     try:
         done = collect(task_obj, out, episodes, controller, seed, epsilon, cycles, force, resume)
-    except (FileExistsError, FileNotFoundError, ValueError) as e:
+    except OUTPUT_ERRORS as e:
         fail(str(e))
     console.print(
         f"{done.episodes} episodes of {task} under {controller}: {done.cycles} cycles "

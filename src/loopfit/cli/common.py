@@ -60,3 +60,15 @@ def parse_settings(items: list[str]) -> dict:
             parsed = float(parsed)
         put_setting(settings, key, parsed)
     return settings
+
+
+OUTPUT_ERRORS = (
+    FileExistsError,
+    FileNotFoundError,
+    NotADirectoryError,
+    PermissionError,
+    FloatingPointError,
+    ValueError,
+)
+"""What a command reports as one line (:func:`fail`): its output folder refused, its data,
+files or settings invalid."""

@@ -20,10 +20,18 @@ import typer
 import yaml
 from rich.table import Table
 
-from loopfit.cli.common import console, fail, parse_settings, put_setting, single_thread, task_named
+from loopfit.cli.common import (
+    OUTPUT_ERRORS,
+    console,
+    fail,
+    parse_settings,
+    put_setting,
+    single_thread,
+    task_named,
+)
 from loopfit.cli.report import report_or_fail, trajectory_plot, write_plots
 from loopfit.experiment import LearnConfig, learn, learn_many, learn_offline
-from loopfit.experiment.config import merged_settings, upgraded
+from loopfit.experiment.config import merged_settings, setting_differences, upgraded
 from loopfit.experiment.lockstep import seeds_summary
 from loopfit.experiment.recommended import RECOMMENDATIONS, Recommendation, recommendation
 from loopfit.experiment.rundir import atomic_write_text
@@ -307,24 +315,14 @@ def _learn_command(
     single_thread()
     task_named(task)
     out = out or Path("runs") / task
-    chosen = chosen_recommendation(
-        task, recommended, config_file=config_file, data=data, given=given, options=option or []
-    )
-    if chosen is not None:
-        file_settings, learn_task = chosen.overrides(), chosen.learn_task
-        console.print(
-            f"setting: recommended for {task}: {chosen.summary} "
-            "(--no-recommended: the learner's defaults)"
-        )
+    if resume and seeds is None and data is None:
+        if force:
+            fail("choose either --force (start afresh) or --resume (continue), not both")
+        config = _resumed_config(task, out, recommended, config_file, given, option or [])
+        console.print(f"resuming {out}: {config.task}, to {config.episodes} episodes")
     else:
-        learn_task = task
-        file_settings = {} if config_file is None else _read_config_file(config_file, task)
-    task_obj = task_named(learn_task)
-    settings = learn_settings(file_settings, given, parse_settings(option or []))
-    try:
-        config = LearnConfig.from_dict({**settings, "task": learn_task})
-    except (TypeError, ValueError) as e:
-        fail(str(e))
+        config = _new_config(task, recommended, config_file, data, given, option or [])
+    task_obj = task_named(config.task)
     if data is None and (select != "test" or candidates is not None):
         fail("--select and --candidates choose among offline iterations: they need --data")
     if seeds is not None:
@@ -348,7 +346,7 @@ def _learn_command(
                 candidates=None if candidates is None else _parse_candidates(candidates),
                 fqe_iterations=fqe_iterations,
             )
-        except (FileExistsError, FileNotFoundError, FloatingPointError, ValueError) as e:
+        except OUTPUT_ERRORS as e:
             fail(str(e))
         _print_summary(summary)
         if summary.selection is not None:
@@ -392,7 +390,7 @@ def _learn_command(
                 task=task_obj,
                 tensorboard=tensorboard,
             )
-        except (FileExistsError, FileNotFoundError, FloatingPointError, ValueError) as e:
+        except OUTPUT_ERRORS as e:
             fail(str(e))
         except ImportError as e:
             fail(f"{e}; install the extra with: pip install 'loopfit[tensorboard]'")
@@ -409,6 +407,75 @@ def _learn_command(
 
 
 learn_command = _with_shorthands(_learn_command)
+
+
+def _new_config(
+    task: str,
+    recommended: bool | None,
+    config_file: Path | None,
+    data: Path | None,
+    given: dict[str, Any],
+    options: list[str],
+) -> LearnConfig:
+    """The LearnConfig of a new run: the recommendation or the ``--config`` file, then the
+    flags and ``--set`` (:func:`learn_settings`)."""
+    chosen = chosen_recommendation(
+        task, recommended, config_file=config_file, data=data, given=given, options=options
+    )
+    if chosen is not None:
+        file_settings, learn_task = chosen.overrides(), chosen.learn_task
+        console.print(
+            f"setting: recommended for {task}: {chosen.summary} "
+            "(--no-recommended: the learner's defaults)"
+        )
+    else:
+        learn_task = task
+        file_settings = {} if config_file is None else _read_config_file(config_file, task)
+    task_named(learn_task)
+    settings = learn_settings(file_settings, given, parse_settings(options))
+    try:
+        return LearnConfig.from_dict({**settings, "task": learn_task})
+    except (TypeError, ValueError) as e:
+        fail(str(e))
+
+
+def _resumed_config(
+    task: str,
+    out: Path,
+    recommended: bool | None,
+    config_file: Path | None,
+    given: dict[str, Any],
+    options: list[str],
+) -> LearnConfig:
+    """The LearnConfig a ``--resume`` goes on with: the run's own (``config.yaml``), with the
+    episodes given (default: the run's). Every setting the command names (TASK, flags,
+    ``--set``, ``--config``, ``--recommended``) must equal the run's: the error names each
+    that differs, with both values."""
+    stored_file = out / "config.yaml"
+    if not stored_file.exists():
+        fail(f"--resume: {out} holds no run to continue ({stored_file} does not exist)")
+    try:
+        stored = LearnConfig.load(stored_file)
+    except (OSError, TypeError, ValueError, yaml.YAMLError) as e:
+        fail(f"--resume: cannot read {stored_file}: {e}")
+    learned_on = {stored.task, task_named(stored.task).judged_on}
+    if task not in learned_on:
+        fail(f"--resume: TASK {task!r} differs from the run's {stored.task!r} ({stored_file})")
+    if recommended:
+        chosen = recommendation(task)
+        file_settings = {} if chosen is None else chosen.overrides()
+    else:
+        file_settings = {} if config_file is None else _read_config_file(config_file, task)
+    requested = learn_settings(file_settings, given, parse_settings(options))
+    requested.pop("episodes", None)
+    changed = setting_differences(requested, stored.as_dict())
+    if changed:
+        fail(
+            f"--resume keeps the settings {out} was started with; only --episodes may change: "
+            + "; ".join(changed)
+        )
+    episodes = given.get("episodes") or stored.episodes
+    return dataclasses.replace(stored, episodes=int(episodes))
 
 
 def _parse_seeds(text: str) -> list[int]:
@@ -448,7 +515,7 @@ def _learn_seeds(
 
         try:
             summaries = learn_many(configs, outs, force=force, resume=resume, callback=on_round)
-        except (FileExistsError, FileNotFoundError, FloatingPointError, ValueError) as e:
+        except OUTPUT_ERRORS as e:
             fail(str(e))
     summary = seeds_summary(summaries)
     atomic_write_text(out / "seeds.json", json.dumps(summary, indent=2))

@@ -18,7 +18,6 @@ would have stored.
 from __future__ import annotations
 
 import json
-import shutil
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -36,6 +35,7 @@ from loopfit.data.store import TransitionStore, read_transitions
 from loopfit.data.transitions import Transitions
 from loopfit.experiment.compare import resolve_controller
 from loopfit.experiment.controllers import ControllerSpec
+from loopfit.experiment.folders import prepare_output
 from loopfit.experiment.rundir import atomic_write_text, environment_info
 from loopfit.learn.base import epsilon_greedy
 from loopfit.loop import run_episodes
@@ -132,14 +132,7 @@ def collect(
         if stored is not None:
             store.flush()  # without the episodes the record does not count
     else:
-        if folder.exists() and any(folder.iterdir()):
-            if not force:
-                raise FileExistsError(
-                    f"output folder {folder} is not empty; pass --force to replace it or "
-                    "--resume to continue it"
-                )
-            shutil.rmtree(folder)
-        folder.mkdir(parents=True, exist_ok=True)
+        prepare_output(folder, "collection.json", force=force)
         store = TransitionStore(folder / "transitions.parquet", *names)
     started = time.perf_counter() - record.wall_s
     while record.episodes < record.planned:

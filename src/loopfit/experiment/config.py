@@ -184,6 +184,46 @@ class LearnConfig:
         return cls.from_dict(yaml.safe_load(Path(path).read_text()) or {})
 
 
+def setting_differences(
+    requested: Mapping[str, Any], stored: Mapping[str, Any], prefix: str = ""
+) -> list[str]:
+    """Every setting ``requested`` names whose value differs from ``stored``'s, as
+    ``"name: value (the run's: value)"``; nested mappings (``settings``) key by key, dotted."""
+    found = []
+    for key, value in requested.items():
+        name, other = f"{prefix}{key}", stored.get(key)
+        if isinstance(value, Mapping) and isinstance(other, Mapping):
+            found += setting_differences(value, other, f"{name}.")
+        elif _plain(value) != _plain(other):
+            found.append(f"{name}: {_plain(value)!r} (the run's: {_plain(other)!r})")
+    return found
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+def resumed_config(stored: LearnConfig, requested: LearnConfig, done: int) -> LearnConfig:
+    """The configuration a resumed run goes on with: ``stored``, with ``requested``'s
+    episodes. Every other setting defines the run and must be equal; fewer episodes than the
+    ``done`` ones are refused. The errors name each setting with both values."""
+    wanted = {k: v for k, v in requested.as_dict().items() if k != "episodes"}
+    changed = setting_differences(wanted, stored.as_dict())
+    if changed:
+        raise ValueError(
+            "a resumed run keeps the settings it was started with; only episodes may change: "
+            + "; ".join(changed)
+        )
+    if requested.episodes < done:
+        raise ValueError(
+            f"episodes {requested.episodes} is fewer than the {done} the run has done; "
+            "give more to continue it"
+        )
+    return dataclasses.replace(stored, episodes=requested.episodes)
+
+
 def merged_settings(base: dict[str, Any], update: dict[str, Any]) -> dict[str, Any]:
     """``base`` with ``update``'s values, nested dicts (``settings: {rprop: ...}``) merged key by
     key."""

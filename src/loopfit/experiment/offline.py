@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import copy
 import csv
-import shutil
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -31,6 +30,7 @@ from loopfit.data.relabel import relabel
 from loopfit.data.store import TransitionStore, read_transitions
 from loopfit.data.transitions import Transitions
 from loopfit.experiment.config import LearnConfig
+from loopfit.experiment.folders import prepare_output
 from loopfit.experiment.rundir import (
     METRICS_COLUMNS,
     LearnSummary,
@@ -107,9 +107,7 @@ def learn_offline(
     task = config.make_task()
     transitions = relabel(read_transitions(source), task)
     learner = make_learner(config.learner, task, config.settings, seed=config.seed)
-    if force and run.path.exists():
-        shutil.rmtree(run.path)
-    run.path.mkdir(parents=True, exist_ok=True)
+    prepare_output(run.path, run.config.name, force=force)
     config.save(run.config)
     plant = task.plant
     TransitionStore(
@@ -141,7 +139,8 @@ def learn_offline(
                     test_starts,
                     stop_on_failure=config.stop_eval_on_failure,
                 )
-                record_policy(summary, ev, plant.dt_s, learner, run)
+                if record_policy(summary, ev, plant.dt_s, task.goal is not None):
+                    run.save_networks(learner, "best")
                 row.update(_evaluation_columns(ev))
             elif iteration in chosen_from:
                 kept[iteration] = copy.deepcopy(learner.networks())

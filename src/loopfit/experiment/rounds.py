@@ -162,7 +162,10 @@ def prior_controller(config: LearnConfig, task: Task, continuous: bool) -> Contr
     onto the task's action set; ``None`` without one."""
     if config.prior is None:
         return None
-    _, controller = resolve_controller(task, config.prior)
+    try:
+        _, controller = resolve_controller(task, config.prior)
+    except ValueError as e:
+        raise ValueError(f"prior {config.prior!r}: {e}") from None
     if continuous and task.input_bounds is not None:
         return ClippedController(controller, task.input_bounds.low, task.input_bounds.high)
     return on_action_set(controller, task.actions)

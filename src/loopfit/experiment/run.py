@@ -9,7 +9,6 @@ on the task's test set, and everything is written to the run directory as it goe
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -18,7 +17,7 @@ from pathlib import Path
 from loopfit.control.base import Controller
 from loopfit.data.store import TransitionStore, read_transitions
 from loopfit.data.transitions import Transitions
-from loopfit.experiment.config import LearnConfig
+from loopfit.experiment.config import LearnConfig, resumed_config
 from loopfit.experiment.rounds import (
     Collection,
     initial_transitions,
@@ -30,6 +29,7 @@ from loopfit.experiment.rounds import (
 from loopfit.experiment.rundir import (
     LearnSummary,
     MetricsLog,
+    RoundCommit,
     RunDirectory,
     environment_info,
     record_policy,
@@ -103,18 +103,21 @@ class Trial:
         task: Task | None = None,
         tensorboard: str | Path | None = None,
     ) -> None:
+        if force and resume:
+            raise ValueError("choose either force (start afresh) or resume (continue), not both")
         self.run = RunDirectory(out)
-        self.run.prepare(force=force, resume=resume)
-        if resume:
-            config = dataclasses.replace(
-                LearnConfig.load(self.run.config), episodes=config.episodes
-            )
-        config.save(self.run.config)
+        done = self.run.recover() if resume and self.run.config.exists() else None
+        if resume and self.run.config.exists():
+            stored = LearnConfig.load(self.run.config)
+            config = resumed_config(stored, config, done or 0)
+        # everything that can refuse the settings runs before anything is written
         self.config = config
         self.task = config.make_task(task)
         self.learner = make_learner(config.learner, self.task, config.settings, seed=config.seed)
-        self.store, self.summary = _start(config, self.run, self.task, self.learner, resume)
         self.prior = prior_controller(config, self.task, self.learner.continuous_actions)
+        self.run.prepare(force=force, resume=resume)
+        config.save(self.run.config)
+        self.store, self.summary = _start(config, self.run, self.task, self.learner, resume)
         self.test_starts = self.task.test_start_states()
         self.episode = self.summary.episodes
         self._started = time.perf_counter() - self.summary.wall_s
@@ -123,6 +126,8 @@ class Trial:
         self.n = 0  # the episodes of the current round
         self.data = self.store.data
         self.mse = float("nan")
+        if done is None:  # a new run (or one from before commits): its starting point
+            self._commit([], best=False)
 
     def __enter__(self) -> Trial:
         return self
@@ -164,7 +169,6 @@ class Trial:
         """Close the round's learning (its last fit's ``mse``): store the latest networks and
         count the round's episodes."""
         self.mse = mse
-        self.run.save_networks(self.learner, "latest")
         self.episode += self.n
         self.summary.episodes, self.summary.cycles_total = self.episode, len(self.data)
 
@@ -189,21 +193,36 @@ class Trial:
         """Enter the round in the summary, the metrics and the run directory; the report for
         a progress callback."""
         summary, dt_s = self.summary, self.task.plant.dt_s
-        if evaluation is not None:
-            record_policy(summary, evaluation, dt_s, self.learner, self.run)
+        has_goal = self.task.goal is not None
+        best = evaluation is not None and record_policy(summary, evaluation, dt_s, has_goal)
         summary.wall_s = time.perf_counter() - self._started
         stats = self._stats()
         collapsed = getattr(self.learner, "collapsed_share", float("nan"))
-        self.metrics.write_round(
+        rows = self.metrics.round_rows(
             summary, stats, self.episode, self.mse, evaluation, dt_s, collapsed
         )
-        self.run.write_summary(summary)
+        self._commit(rows, best)
+        self.metrics.mirror(rows)
         cost = float(stats.total_cost[-1])
         return EpisodeReport(self.episode, self.config.episodes, cost, evaluation, summary)
 
+    def _commit(self, rows: list[dict], best: bool) -> None:
+        """End the round all or nothing (:meth:`RunDirectory.commit_round`)."""
+        networks = self.learner.networks()
+        self.run.commit_round(
+            RoundCommit(
+                latest=networks,
+                best=networks if best else None,
+                summary=self.summary,
+                first_episode=self.episode - len(rows) + 1,
+                columns=self.metrics.columns,
+                rows=rows,
+                learner_state=self.learner.learner_state(),
+            )
+        )
+
     def finish(self) -> LearnSummary:
-        """Write the final summary and return it."""
-        self.run.write_summary(self.summary)
+        """The final summary (committed with the last round)."""
         return self.summary
 
     def _stats(self) -> EpisodeStats:
@@ -213,22 +232,36 @@ class Trial:
 def _start(
     config: LearnConfig, run: RunDirectory, task: Task, learner: BatchLearner, resume: bool
 ) -> tuple[TransitionStore, LearnSummary]:
-    """The transition store and summary the run starts from: empty, the stored ones of a
-    resumed run (its latest networks loaded into ``learner``), or the ``initial_data``. The
-    summary's ``episodes`` is the number of the first episode to collect."""
+    """The transition store and summary the run starts from: empty, the committed ones of a
+    resumed run (its latest networks and learner state loaded into ``learner``; a run killed
+    before its first commit starts afresh), or the ``initial_data``. The summary's
+    ``episodes`` is the number of the first episode to collect."""
     plant = task.plant
     store = TransitionStore(
         run.transitions, plant.state_names, [v.name for v in plant.input_variables]
     )
     summary = LearnSummary(task=config.task, seed=config.seed, environment=environment_info())
-    if resume and run.transitions.exists():
-        store.data = read_transitions(run.transitions)
+    if resume and run.summary.exists() and not run.transitions.exists():
+        done = run.load_summary().episodes
+        if done > 0:
+            raise FileNotFoundError(
+                f"cannot resume {run.path}: {run.transitions.name} is missing, but the run "
+                f"has done {done} episodes; restore the file, or start afresh with --force"
+            )
+    if resume and run.transitions.exists() and run.summary.exists():
+        data = read_transitions(run.transitions)
+        summary = run.load_summary()
+        summary.environment = environment_info()
+        committed = data.episode < summary.episodes  # a round it did not commit is dropped
+        store.data = data if committed.all() else data.select(committed)
+        if not committed.all():
+            store.flush()
         start_episode = int(store.data.episode.max()) + 1 if len(store.data) else 0
         if run.network.exists():
             learner.load_networks(run.load_networks(learner, "latest"))
-        if run.summary.exists():
-            summary = run.load_summary()
-            summary.environment = environment_info()
+        state = run.load_learner_state()
+        if state is not None:
+            learner.load_learner_state(state)
         summary.episodes, summary.cycles_total = start_episode, len(store.data)
     elif config.initial_data is not None:
         reused = initial_transitions(config.initial_data, task)

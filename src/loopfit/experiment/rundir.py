@@ -11,15 +11,21 @@
 * ``summary.json``         :class:`LearnSummary`: the first successful and the best policy in
   the bookkeeping of Riedmiller 2005 ("Neural fitted Q iteration", ECML, Table 3), seed,
   versions, wall time
+* ``learner-state.json``   what the learner needs beside its networks to go on as an
+  uninterrupted run (:meth:`~loopfit.learn.base.BatchLearner.learner_state`)
 * ``plots/``               learning curve and test trajectories (see :mod:`loopfit.report`)
 
 Every file is replaced atomically (written beside, then renamed over), so a reader never sees
-half of one.
+half of one. A learning round ends all or nothing (:meth:`RunDirectory.commit_round`): its
+networks, summary, metrics rows and learner state are written into ``.journal/pending``, which
+is renamed to ``.journal/round-<episodes>`` (the commit) and then copied over the files above.
+A run killed at any moment is recovered from its last commit (:meth:`RunDirectory.recover`):
+the copy is redone, and the transitions and metrics rows of the round it did not commit are
+dropped, so the resumed run goes on as an uninterrupted one.
 """
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import json
 import os
@@ -36,6 +42,7 @@ from loopfit import __version__
 from loopfit.control.base import Controller
 from loopfit.control.held_input import on_task
 from loopfit.experiment.config import LearnConfig
+from loopfit.experiment.folders import prepare_output
 from loopfit.experiment.tensorboard import TensorBoardLog
 from loopfit.learn.base import BatchLearner
 from loopfit.learn.models import Model, load_model
@@ -159,26 +166,22 @@ class RunDirectory:
     network = property(lambda self: self.path / "network.safetensors")
     best_network = property(lambda self: self.path / "best.safetensors")
     summary = property(lambda self: self.path / "summary.json")
+    learner_state = property(lambda self: self.path / "learner-state.json")
     plots = property(lambda self: self.path / "plots")
+    journal = property(lambda self: self.path / ".journal")
 
     def exists(self) -> bool:
         return self.path.exists() and any(self.path.iterdir())
 
     def prepare(self, force: bool = False, resume: bool = False) -> None:
         """Make the folder ready for a run: refuse one holding a run unless ``force`` (which
-        deletes it) or ``resume`` (which needs its ``config.yaml``)."""
+        deletes it, and only a run's folder) or ``resume`` (which needs its ``config.yaml``)
+        (:func:`~loopfit.experiment.folders.prepare_output`)."""
         if force and resume:
             raise ValueError("choose either force (start afresh) or resume (continue), not both")
-        if self.exists() and not (force or resume):
-            raise FileExistsError(
-                f"output folder {self.path} already holds a run; pass --force to overwrite it "
-                "or --resume to continue it"
-            )
         if resume and not self.config.exists():
             raise FileNotFoundError(f"cannot resume: {self.config} does not exist")
-        if force and self.path.exists():
-            shutil.rmtree(self.path)
-        self.path.mkdir(parents=True, exist_ok=True)
+        prepare_output(self.path, self.config.name, force=force, keep=resume)
 
     def load_summary(self) -> LearnSummary:
         return LearnSummary.from_dict(json.loads(self.summary.read_text()))
@@ -198,6 +201,71 @@ class RunDirectory:
         """Store ``models`` (a learner's :meth:`networks`, main one first) as latest or best."""
         for index, (name, net) in enumerate(models.items()):
             _save_network(net, self.network_file(name, index, which))
+
+    # -- the rounds' commits ---------------------------------------------------------------
+    def commit_round(self, commit: RoundCommit) -> None:
+        """End a learning round all or nothing: write ``commit`` into ``.journal/pending``,
+        rename it to ``.journal/round-<episodes>`` (the commit point) and apply it."""
+        pending = self.journal / "pending"
+        if pending.exists():
+            shutil.rmtree(pending)
+        pending.mkdir(parents=True)
+        for which, models in (("latest", commit.latest), ("best", commit.best or {})):
+            for index, (name, net) in enumerate(models.items()):
+                net.save(pending / self.network_file(name, index, which).name)
+        (pending / "summary.json").write_text(json.dumps(commit.summary.to_dict(), indent=2))
+        (pending / "learner-state.json").write_text(json.dumps(commit.learner_state))
+        rows = {"first_episode": commit.first_episode, "columns": list(commit.columns)}
+        (pending / "rows.json").write_text(json.dumps({**rows, "rows": commit.rows}))
+        done = self.journal / f"round-{commit.summary.episodes:06d}"
+        if done.exists():
+            shutil.rmtree(done)
+        os.replace(pending, done)
+        self._apply(done)
+
+    def recover(self) -> int | None:
+        """Bring an interrupted run back to its last committed round: redo that commit's copy,
+        drop the transitions and metrics rows after it; the committed episode count (``None``
+        for a run without commits, written before this journal existed)."""
+        rounds = sorted(self.journal.glob("round-*")) if self.journal.exists() else []
+        if not rounds:
+            return None
+        self._apply(rounds[-1])
+        pending = self.journal / "pending"
+        if pending.exists():
+            shutil.rmtree(pending)
+        return self.load_summary().episodes
+
+    def _apply(self, done: Path) -> None:
+        """Copy a committed round over the run's files and drop the older commits."""
+        for source in done.glob("*.safetensors"):
+            _copy_atomically(source, self.path / source.name)
+        for name in ("summary.json", "learner-state.json"):
+            _copy_atomically(done / name, self.path / name)
+        record = json.loads((done / "rows.json").read_text())
+        self._write_metrics(record["first_episode"], record["columns"], record["rows"])
+        for older in self.journal.glob("round-*"):
+            if older != done:
+                shutil.rmtree(older)
+
+    def _write_metrics(self, first: int, columns: list[str], rows: list[dict]) -> None:
+        """metrics.csv: its rows before episode ``first``, then ``rows`` (atomically)."""
+        kept: list[dict] = []
+        if self.metrics.exists():
+            with open(self.metrics, newline="") as f:
+                kept = [r for r in csv.DictReader(f) if _episode_number(r) < first]
+        tmp = self.metrics.with_name(self.metrics.name + ".tmp")
+        with open(tmp, "w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=columns, extrasaction="ignore", restval="")
+            writer.writeheader()
+            writer.writerows(kept + rows)
+        os.replace(tmp, self.metrics)
+
+    def load_learner_state(self) -> dict[str, Any] | None:
+        """The stored :meth:`~loopfit.learn.base.BatchLearner.learner_state`, if any."""
+        if not self.learner_state.exists():
+            return None
+        return json.loads(self.learner_state.read_text())
 
     def load_learner_class(self) -> tuple[LearnConfig, Task, type[BatchLearner]]:
         config = LearnConfig.load(self.config)
@@ -235,6 +303,35 @@ class RunDirectory:
         return cls.controller_from_networks(task, {n: load_model(p) for n, p in paths.items()})
 
 
+@dataclass
+class RoundCommit:
+    """What a learning round leaves (:meth:`RunDirectory.commit_round`): the latest networks,
+    the best ones when the round found a better policy, the summary after it, its metrics
+    rows (episodes ``first_episode`` on, in ``columns``) and the learner's state."""
+
+    latest: dict[str, Model]
+    best: dict[str, Model] | None
+    summary: LearnSummary
+    first_episode: int
+    columns: tuple[str, ...]
+    rows: list[dict[str, Any]]
+    learner_state: dict[str, Any]
+
+
+def _episode_number(row: dict[str, Any]) -> float:
+    """A metrics row's episode, +inf for a row that is not whole (cut by a kill)."""
+    try:
+        return int(row["episode"])
+    except (KeyError, TypeError, ValueError):
+        return float("inf")
+
+
+def _copy_atomically(source: Path, target: Path) -> None:
+    tmp = target.with_name(target.name + ".tmp")
+    shutil.copyfile(source, tmp)
+    os.replace(tmp, target)
+
+
 def policy_record(
     summary: LearnSummary, evaluation: Evaluation, dt_s: float, has_goal: bool
 ) -> PolicyRecord:
@@ -249,56 +346,44 @@ def policy_record(
 
 
 def record_policy(
-    summary: LearnSummary,
-    evaluation: Evaluation,
-    dt_s: float,
-    learner: BatchLearner,
-    run: RunDirectory,
-) -> None:
-    """Enter the learner's policy, just tested, in ``summary``: a success becomes the first
-    successful policy if there is none yet, and the best (its networks stored as best) if it
-    costs less than the best so far."""
+    summary: LearnSummary, evaluation: Evaluation, dt_s: float, has_goal: bool
+) -> bool:
+    """Enter a policy, just tested, in ``summary``: a success becomes the first successful
+    policy if there is none yet, and the best if it costs less than the best so far. Whether it
+    became the best (its networks are then to be stored as the best)."""
     if not evaluation.success:
-        return
-    record = policy_record(summary, evaluation, dt_s, learner.task.goal is not None)
+        return False
+    record = policy_record(summary, evaluation, dt_s, has_goal)
     if summary.first_success is None:
         summary.first_success = record
     if summary.best is None or record.cost < summary.best.cost:
         summary.best = record
-        run.save_networks(learner, "best")
+        return True
+    return False
 
 
 class MetricsLog:
-    """``metrics.csv`` of a learning run, one row per episode, with an optional TensorBoard
-    mirror (:class:`~loopfit.experiment.tensorboard.TensorBoardLog`); a context manager.
+    """The rows of ``metrics.csv`` of a learning run, one per episode, in the file's columns,
+    with an optional TensorBoard mirror
+    (:class:`~loopfit.experiment.tensorboard.TensorBoardLog`); a context manager.
 
-    A new file (or one not resumed) gets :data:`METRICS_COLUMNS` and a header; a resumed one
-    is appended to in its own columns (:func:`metrics_columns`).
+    A new file gets :data:`METRICS_COLUMNS`; a resumed one keeps its own columns
+    (:func:`metrics_columns`). The rows reach the file with the round's commit
+    (:meth:`RunDirectory.commit_round`).
     """
 
     def __init__(self, path: Path, resume: bool, tensorboard: str | Path | None = None) -> None:
-        new = not path.exists() or not resume
-        columns = metrics_columns(path, resume)
+        self.columns = metrics_columns(path, resume)
         self.board = None if tensorboard is None else TensorBoardLog(tensorboard)
-        self._stack = contextlib.ExitStack()
-        mode = "w" if new else "a"
-        # closed with the stack, by __exit__
-        self._file = self._stack.enter_context(open(path, mode, newline=""))  # noqa: SIM115
-        if self.board is not None:
-            self._stack.callback(self.board.close)
-        self._writer = csv.DictWriter(
-            self._file, fieldnames=columns, extrasaction="ignore", restval=""
-        )
-        if new:
-            self._writer.writeheader()
 
     def __enter__(self) -> MetricsLog:
         return self
 
     def __exit__(self, *exc: object) -> None:
-        self._stack.close()
+        if self.board is not None:
+            self.board.close()
 
-    def write_round(
+    def round_rows(
         self,
         summary: LearnSummary,
         stats: EpisodeStats,
@@ -307,27 +392,31 @@ class MetricsLog:
         evaluation: Evaluation | None,
         dt_s: float,
         collapsed: float,
-    ) -> None:
+    ) -> list[dict[str, Any]]:
         """The rows of one round's episodes (``stats``, ending with episode number
         ``last_episode``, 1-based); the fit's ``mse``, ``collapsed`` share and the
         ``evaluation`` go on the round's last row, after which the round's learning ran."""
         n = len(stats)
-        for i in range(n):
-            last = i == n - 1
-            row = metrics_row(
+        rows = [
+            metrics_row(
                 summary,
                 stats,
                 i,
                 last_episode - n + i + 1,
-                mse if last else float("nan"),
-                evaluation if last else None,
+                mse if i == n - 1 else float("nan"),
+                evaluation if i == n - 1 else None,
                 dt_s,
-                collapsed if last else float("nan"),
+                collapsed if i == n - 1 else float("nan"),
             )
-            self._writer.writerow(row)
-            if self.board is not None:
+            for i in range(n)
+        ]
+        return [{c: row.get(c, "") for c in self.columns} for row in rows]
+
+    def mirror(self, rows: list[dict[str, Any]]) -> None:
+        """Write committed rows to the TensorBoard log, if there is one."""
+        if self.board is not None:
+            for row in rows:
                 self.board.write(row)
-        self._file.flush()
 
 
 def metrics_row(

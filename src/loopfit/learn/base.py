@@ -16,10 +16,12 @@ as ``network.safetensors`` / ``best.safetensors`` and any other as ``network-<na
 
 from __future__ import annotations
 
+import base64
 from abc import ABC, abstractmethod
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
+import torch
 
 from loopfit.control.base import Controller, DiscreteController, EpsilonGreedy
 from loopfit.data.transitions import Transitions
@@ -79,6 +81,63 @@ class BatchLearner(ABC):
     @abstractmethod
     def controller_from_networks(cls, task: Task, networks: dict[str, Model]) -> Controller:
         """Rebuild the greedy controller from stored models, without the learner's state."""
+
+    def learner_state(self) -> dict[str, Any]:
+        """What a resumed run needs beside the networks to go on as an uninterrupted one, as
+        JSON: the iteration count and the state of every random generator (torch or numpy)
+        the learner or one of its parts (the fitter) holds, by attribute name. A learner with
+        more state (an optimiser's moments, a replay buffer) does not keep it here: its resumed
+        run continues, but not to the bit."""
+        return {
+            "iterations": int(self.iterations),
+            "generators": {name: _generator_state(g) for name, g in _generators(self).items()},
+        }
+
+    def load_learner_state(self, state: dict[str, Any]) -> None:
+        """Continue from a :meth:`learner_state` of the same kind of learner."""
+        generators = _generators(self)
+        stored = state.get("generators", {})
+        if set(stored) != set(generators):
+            raise ValueError(
+                f"the stored learner state holds generators {sorted(stored)}, this "
+                f"{type(self).__name__} has {sorted(generators)}"
+            )
+        for name, generator in generators.items():
+            _set_generator_state(generator, stored[name])
+        self.iterations = int(state["iterations"])
+
+
+_GENERATORS = (torch.Generator, np.random.Generator)
+
+
+def _generators(learner: BatchLearner) -> dict[str, torch.Generator | np.random.Generator]:
+    """The random generators among ``learner``'s attributes and its attributes' attributes."""
+    found: dict[str, Any] = {}
+    for name, value in vars(learner).items():
+        if isinstance(value, _GENERATORS):
+            found[name] = value
+        elif not isinstance(value, type) and hasattr(value, "__dict__"):
+            for inner, part in vars(value).items():
+                if isinstance(part, _GENERATORS):
+                    found[f"{name}.{inner}"] = part
+    return found
+
+
+def _generator_state(generator: torch.Generator | np.random.Generator) -> dict[str, Any]:
+    if isinstance(generator, torch.Generator):
+        raw = generator.get_state().numpy().tobytes()
+        return {"torch": base64.b64encode(raw).decode("ascii")}
+    return {"numpy": generator.bit_generator.state}
+
+
+def _set_generator_state(
+    generator: torch.Generator | np.random.Generator, state: dict[str, Any]
+) -> None:
+    if isinstance(generator, torch.Generator):
+        raw = np.frombuffer(base64.b64decode(state["torch"]), dtype=np.uint8).copy()
+        generator.set_state(torch.from_numpy(raw))
+    else:
+        generator.bit_generator.state = state["numpy"]
 
 
 def bootstrapped_targets(
