@@ -196,6 +196,20 @@ PROTOCOLS: tuple[Protocol, ...] = (
         workers=False,
     ),
     Protocol(
+        "kill-resume",
+        "loopfit's own run-integrity check",
+        "learning and collection runs killed with SIGKILL at random moments, then resumed",
+        trials_option="--kills",
+        workers=False,
+    ),
+    Protocol(
+        "input-probe",
+        "loopfit's own robustness probe",
+        "bad inputs and faults tried one by one, each outcome classified (docs/bad-inputs.md)",
+        trials_option=None,
+        workers=False,
+    ),
+    Protocol(
         "report-screenshot",
         "issue 7 (headless Chromium)",
         "open a run's report.html in headless Chromium and check its images render",
