@@ -3,9 +3,9 @@
 Run with ``loopfit bench kill-resume [--kills 20] [--out DIR]`` (or ``python -m
 loopfit.bench.scripts.kill_resume``). Each kind of run (``learn``: NFQ on the cart-pole
 balancing task with fresh weights and 10 % exploration; ``collect``: random episodes) is run
-once straight, in this process. Then, ``--kills`` times, the same run is started in a child
-process and killed with SIGKILL after a delay drawn uniformly over the straight run's duration
-(counted from the moment the child is ready, its imports done), and resumed here to the end.
+once straight in a child process, timed from the moment it is ready (its imports done) to its
+end. Then, ``--kills`` times, the same run is started in a child and killed with SIGKILL after
+a delay drawn uniformly over that time, and resumed here to the end.
 A resumed run counts as identical when its metrics rows (without wall times), transitions,
 summary (without wall time and machine) and networks equal the straight run's. Writes
 ``<out>/results.json`` and prints one line per kind.
@@ -36,7 +36,7 @@ from loopfit.tasks.registry import make_task
 
 TASK = "cartpole-balance"
 LEARN_EPISODES = 6
-COLLECT_EPISODES = 200
+COLLECT_EPISODES = 2000
 MODULE = "loopfit.bench.scripts.kill_resume"
 UNTIMED = ("wall_s",)
 """Columns and summary fields that hold times or the machine, not the run's content."""
@@ -71,14 +71,28 @@ def run_collect(out: Path, resume: bool = False) -> None:
 RUNS: dict[str, Callable[[Path, bool], None]] = {"learn": run_learn, "collect": run_collect}
 
 
-def killed_then_resumed(kind: str, out: Path, delay_s: float) -> tuple[int, int | None]:
-    """Start run ``kind`` in a child, SIGKILL it ``delay_s`` after it is ready, resume it here
-    to the end. Returns the child's exit status (-9 when the kill landed, 0 when the child
-    finished first) and the episodes on disk when it ended (``None``: none recorded yet)."""
+def _child(kind: str, out: Path) -> subprocess.Popen:
+    """Run ``kind`` in a child process, returned once it is ready (its imports done)."""
     command = [sys.executable, "-m", MODULE, "--child", kind, "--out", str(out)]
     child = subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
     assert child.stdout is not None
     child.stdout.readline()  # "ready"
+    return child
+
+
+def child_duration(kind: str, out: Path) -> float:
+    """Seconds run ``kind`` takes in a child from its "ready" to its end (the kills' span)."""
+    child = _child(kind, out)
+    started = time.perf_counter()
+    child.wait()
+    return time.perf_counter() - started
+
+
+def killed_then_resumed(kind: str, out: Path, delay_s: float) -> tuple[int, int | None]:
+    """Start run ``kind`` in a child, SIGKILL it ``delay_s`` after it is ready, resume it here
+    to the end. Returns the child's exit status (-9 when the kill landed, 0 when the child
+    finished first) and the episodes on disk when it ended (``None``: none recorded yet)."""
+    child = _child(kind, out)
     time.sleep(delay_s)
     if child.poll() is None:
         os.kill(child.pid, signal.SIGKILL)
@@ -183,9 +197,7 @@ def main(argv: list[str] | None = None) -> None:
     results: dict = {"environment": environment_info(), "kinds": {}}
     for kind in kinds:
         straight = args.out / kind / "straight"
-        started = time.perf_counter()
-        RUNS[kind](straight, False)
-        duration = time.perf_counter() - started
+        duration = child_duration(kind, straight)
         trials = [
             trial(kind, straight, args.out / kind / f"kill-{i:02d}", rng.uniform(0, duration))
             for i in range(kills)
