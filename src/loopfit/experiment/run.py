@@ -106,10 +106,10 @@ class Trial:
         if force and resume:
             raise ValueError("choose either force (start afresh) or resume (continue), not both")
         self.run = RunDirectory(out)
-        done = self.run.recover() if resume and self.run.config.exists() else None
+        done = None
         if resume and self.run.config.exists():
-            stored = LearnConfig.load(self.run.config)
-            config = resumed_config(stored, config, done or 0)
+            done = self.run.recover()
+            config = resumed_config(LearnConfig.load(self.run.config), config, done or 0)
         # everything that can refuse the settings runs before anything is written
         self.config = config
         self.task = config.make_task(task)

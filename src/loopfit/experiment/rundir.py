@@ -176,9 +176,9 @@ class RunDirectory:
     def prepare(self, force: bool = False, resume: bool = False) -> None:
         """Make the folder ready for a run: refuse one holding a run unless ``force`` (which
         deletes it, and only a run's folder) or ``resume`` (which needs its ``config.yaml``)
-        (:func:`~loopfit.experiment.folders.prepare_output`)."""
-        if force and resume:
-            raise ValueError("choose either force (start afresh) or resume (continue), not both")
+        (:func:`~loopfit.experiment.folders.prepare_output`). The caller has refused
+        ``force`` with ``resume`` (:class:`~loopfit.experiment.run.Trial`, before it recovers
+        the run)."""
         if resume and not self.config.exists():
             raise FileNotFoundError(f"cannot resume: {self.config} does not exist")
         prepare_output(self.path, self.config.name, force=force, keep=resume)
